@@ -14,7 +14,7 @@ lift-off and re-contact, integration boundaries at the road's kinks) at a tolera
 error is of the same order as Newmark's at dt = 1e-4 s; both run in this process, and the
 ratio is what to read (the absolute times depend on the machine).
 
-Run: python benchmarks/bench_crossing.py [--repeat N]
+Run: python benchmarks/bench_crossing.py [--repeat N] [--no-ivp]
 """
 import argparse
 import sys
@@ -69,6 +69,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=20)
     ap.add_argument("--ivp-rtol", type=float, default=1e-7)
+    ap.add_argument("--no-ivp", action="store_true",
+                    help="skip the solve_ivp comparison (about two minutes)")
     args = ap.parse_args(argv)
     vehicle = bumpsim.vehicle_preset("passenger-car")
     road = default_road()
@@ -96,7 +98,8 @@ def main(argv=None):
     print(f"bumpsim Newmark, dt = 1e-4 s: {n_steps} steps, {len(r.liftoffs)} lift-offs")
     print(f"  per crossing, results included: min {t_nm * 1e3:.2f} ms, "
           f"median {np.median(times) * 1e3:.2f} ms ({t_nm / n_steps * 1e9:.0f} ns per step)")
-
+    if args.no_ivp:
+        return 0
     t0 = time.perf_counter()
     ref = reference_solution({k: getattr(vehicle, k) for k in SYMBOLS}, road.x, road.z, V,
                              rtol=args.ivp_rtol, atol=1e-10)

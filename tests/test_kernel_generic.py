@@ -8,6 +8,7 @@ import pytest
 
 import bumpsim
 from bumpsim.errors import InputError
+from bumpsim.simulate import static_equilibrium
 from bumpsim.system import MechanicalSystem, PointTyre, SuspensionElement
 
 from oracles import params, rough_road
@@ -302,3 +303,52 @@ def test_newmark_converges_at_second_order_through_stop_and_contact_switches():
     order = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
     # near 2 through the switches (1.6 allows for the switch location error at coarse steps)
     assert order.min() > 1.6, (errs, order)
+
+
+# --------------------------------------------------------------------------- chunked runs
+_CHUNK_CASES = {
+    # (vehicle, speed [m/s]): lift-offs over the bump; stops hit and dampers switching
+    "car-rough-liftoff": (CAR, 50 / 3.6),
+    "car-stops": (CAR_STOPS, 40 / 3.6),
+}
+
+
+@pytest.mark.parametrize("case", list(_CHUNK_CASES), ids=list(_CHUNK_CASES))
+def test_a_crossing_integrated_in_chunks_equals_one_call(case):
+    # the state carried between calls of NewmarkRun.advance is the whole state: chunk ends
+    # anywhere (here inside the lift-offs over the bump) change no bit of the result
+    vehicle, V = _CHUNK_CASES[case]
+    road = rough_road(seed=3, length=60.0, bump_at=25.0)
+    sys_ = vehicle.system()
+    x0 = road.start + vehicle.wheelbase
+    dt = 2e-4
+    t = bumpsim._checks.time_grid((road.end - x0) / V, dt)
+    q0 = static_equilibrium(sys_, (road, road), x0)
+    roads = [(road.x, road.z)] * 2
+    whole = newmark.integrate(sys_, roads, V, t, x0, q0, dt=dt)
+    assert whole.event_kind.size >= 2                     # the case does switch
+    ev_t = whole.event_t
+    # chunk ends: near the first switch, a few steps later, and elsewhere (uneven sizes)
+    k = int(np.searchsorted(t, ev_t[0]))
+    cuts = sorted({k, k + 1, k + 7, t.size // 3, t.size - 2})
+    run = newmark.NewmarkRun(sys_, roads, V, x0, q0, dt=dt)
+    parts, lo = [], 0
+    for hi in cuts + [t.size - 1]:
+        parts.append(run.advance(t[lo:hi + 1], event_capacity=1))   # tiny room: retries too
+        lo = hi
+    assert run.t == t[-1]
+    for name in ("t", "q", "qdot", "qddot", "road", "force", "contact", "stop"):
+        joined = np.concatenate([getattr(p, name) for p in parts])
+        np.testing.assert_array_equal(joined, getattr(whole, name), err_msg=name)
+    offs = np.cumsum([0] + [p.t.size for p in parts[:-1]])
+    rows = np.concatenate([p.event_row + o for p, o in zip(parts, offs)])
+    np.testing.assert_array_equal(rows, whole.event_row)
+
+
+def test_a_run_refuses_a_grid_that_does_not_continue_it():
+    road = flat()
+    sys_ = CAR.system()
+    run = newmark.NewmarkRun(sys_, [(road.x, road.z)] * 2, 10.0, 5.0, np.zeros(4), dt=1e-3)
+    run.advance(np.arange(0.0, 0.0105, 1e-3))
+    with pytest.raises(ValueError, match="the run is at"):
+        run.advance(np.arange(0.02, 0.03, 1e-3))

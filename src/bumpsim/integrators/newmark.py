@@ -47,7 +47,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["integrate", "KernelOutput", "LIFTOFF", "LANDING", "STOP_KINDS"]
+__all__ = ["integrate", "NewmarkRun", "KernelOutput", "LIFTOFF", "LANDING", "STOP_KINDS"]
 
 LIFTOFF = 0
 LANDING = 1
@@ -70,9 +70,18 @@ GAP_TOL = 1e-13
 CACHE_SIZE = 64
 """Switch states whose effective matrices are kept at once (recomputed when evicted)."""
 
+# The compiled functions allocate nothing: every array (state, scratch, output) is made by the
+# Python front and handed in. They are compiled without numba's reference counting (``_nrt``
+# off), which otherwise costs an atomic increment and decrement for every array passed to an
+# inner function, several times per step: about 3/4 of the step time of a 4-DOF system. The
+# inlined step functions take the number of coordinates ``n`` as an argument, a compile-time
+# constant in the kernel (see ``tag`` in :func:`_kernel`).
+_JIT = dict(cache=True, error_model="numpy", _nrt=False)
+_JIT_INLINE = dict(_JIT, inline="always")
+
 
 # ----------------------------------------------------------------------------- small algebra
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _solve(W, n, out):
     """Solve the ``n x n`` system held in the augmented matrix ``W[:n, :n+1]`` (destroyed) into
     ``out``, by Gaussian elimination with partial pivoting."""
@@ -99,7 +108,7 @@ def _solve(W, n, out):
         out[i] = s / W[i, i]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(**_JIT_INLINE)
 def _road(px, pz, ps, lo, hi, x, k):
     """Elevation [m], slope [-] and piece index at ``x`` on the road ``px[lo:hi]``.
 
@@ -118,7 +127,7 @@ def _road(px, pz, ps, lo, hi, x, k):
     return pz[lo + k] + ps[lo + k] * (x - px[lo + k]), ps[lo + k], k
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(**_JIT_INLINE)
 def _kin(t, const, x0, V, kt, kx, kv, kk, ka, p):
     """Front-axle position [m], speed [m/s] and acceleration [m/s^2] at ``t`` [s] on piece ``p``
     of the speed profile: linear in ``x`` (slope ``kk`` [1/s]), ``v(t) = v_p e^{k s}``,
@@ -136,7 +145,7 @@ def _kin(t, const, x0, V, kt, kx, kv, kk, ka, p):
 
 
 # ----------------------------------------------------------------------------- switch states
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _state_key(c, st, dm, nt, ne):
     key = 0
     for i in range(nt):
@@ -148,9 +157,9 @@ def _state_key(c, st, dm, nt, ne):
     return key
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _state_index(c, st, dm, Mm, Kb, Cb, tdof, Kt, Ct, eg, ecb, ekb, ecr, ekr, edc,
-                 dt, beta, gamma, keys, Kc, Cc, Sinv, Fk, meta, W):
+                 dt, beta, gamma, keys, Kc, Cc, Sinv, Fk, meta, W, col):
     """Cache slot of the current switch state, building ``K(c)``, ``C(c)``, the constant load
     and the inverse effective matrix when the state is met for the first time (or was evicted).
     ``meta = [slots in use, next slot to evict]``."""
@@ -197,7 +206,6 @@ def _state_index(c, st, dm, Mm, Kb, Cb, tdof, Kt, Ct, eg, ecb, ekb, ecr, ekr, ed
     # inverse of the regular step's effective matrix, column by column
     ib = 1.0 / (beta * dt)
     ib2 = ib / dt
-    col = np.empty(n)
     for j in range(n):
         for i in range(n):
             for k in range(n):
@@ -210,10 +218,9 @@ def _state_index(c, st, dm, Mm, Kb, Cb, tdof, Kt, Ct, eg, ecb, ekb, ecr, ekr, ed
 
 
 # ----------------------------------------------------------------------------- the step
-@njit(cache=True, inline="always", error_model="numpy")
-def _load(s, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F):
+@njit(**_JIT_INLINE)
+def _load(s, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F, n):
     """Load vector ``F(t, c)`` [N, N m]: constant part of the state, tyres, load transfer."""
-    n = F.shape[0]
     for i in range(n):
         F[i] = Fk[s, i] + b[i] * acc
     for i in range(tdof.shape[0]):
@@ -223,7 +230,7 @@ def _load(s, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F):
             F[tdof[i]] -= Fst[i]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(**_JIT_INLINE)
 def _mv(A, s, x, out, n):
     for i in range(n):
         acc = 0.0
@@ -232,13 +239,12 @@ def _mv(A, s, x, out, n):
         out[i] = acc
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(**_JIT_INLINE)
 def _step(u, v, a, h, F1, Mm, mdiag, Kc, Cc, Sinv, s, regular, beta, gamma,
-          un, vn, an, r, tmp, d, W):
+          un, vn, an, r, tmp, d, W, n):
     """One Newmark step of length ``h`` from ``(u, v, a)`` under the end load ``F1`` in the
     switch state of cache slot ``s``. On a regular step ``Sinv[s]`` is the inverse of the
     effective matrix; on a sub-step that matrix is factorised here."""
-    n = u.shape[0]
     ib = 1.0 / (beta * h)
     ib2 = ib / h
     c_a = (0.5 - beta) / beta
@@ -288,7 +294,7 @@ def _step(u, v, a, h, F1, Mm, mdiag, Kc, Cc, Sinv, s, regular, beta, gamma,
         vn[i] = v[i] + h * ((1.0 - gamma) * a[i] + gamma * an[i])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _equilibrium_acc(u, v, F, Mm, mdiag, Kc, Cc, s, a, r, tmp, W):
     """``a = M^-1 (F - C(c) v - K(c) u)`` [m/s^2, rad/s^2]."""
     n = u.shape[0]
@@ -305,12 +311,12 @@ def _equilibrium_acc(u, v, F, Mm, mdiag, Kc, Cc, s, a, r, tmp, W):
     _solve(W, n, a)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(**_JIT_INLINE)
 def _row(m, t, u, v, a, Z, S, vel, c, st, switch, tdof, Kt, Ct, Fst,
-         T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW):
+         T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, n):
     """Write output row ``m``: state, road under each tyre, contact force (SPEC 4), flags."""
     T[m] = t
-    for i in range(u.shape[0]):
+    for i in range(n):
         Q[m, i] = u[i]
         QD[m, i] = v[i]
         QDD[m, i] = a[i]
@@ -326,7 +332,7 @@ def _row(m, t, u, v, a, Z, S, vel, c, st, switch, tdof, Kt, Ct, Fst,
     SW[m] = 1 if switch else 0
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(**_JIT_INLINE)
 def _dot(g, e, x):
     acc = 0.0
     for i in range(x.shape[0]):
@@ -334,7 +340,7 @@ def _dot(g, e, x):
     return acc
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _event_value(ev, nt, ne, c, st, dm, u, v, Z, S, vel, tdof, Kt, Ct, Fst, eg, ecb, ecr):
     """Value of event function ``ev`` (tyre ``ev < nt``; then the bump, rebound and damper
     events of each element) for the state ``(u, v)`` and the road ``Z, S`` under the tyres."""
@@ -353,7 +359,7 @@ def _event_value(ev, nt, ne, c, st, dm, u, v, Z, S, vel, tdof, Kt, Ct, Fst, eg, 
     return _dot(eg, e - 2 * ne, v)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(**_JIT_INLINE)
 def _triggers(nt, ne, c, armed, st, dm, u, v, Z, S, vel, tdof, Kt, Ct, Fst, eg, ecb, ekb,
               ecr, ekr, edc, trig, gend):
     """Which event functions changed sign by the step end (``trig``) and their end values
@@ -402,7 +408,7 @@ def _triggers(nt, ne, c, armed, st, dm, u, v, Z, S, vel, tdof, Kt, Ct, Fst, eg, 
     return anyt
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _roads_at(t, const, x0, V, kt, kx, kv, kk, ka, kp, rx, rz, rs, rlo, rhi, toff, kidx, Z, S):
     """Road elevation and slope under every tyre at ``t``; returns ``(vel, acc)``."""
     xf, vel, acc = _kin(t, const, x0, V, kt, kx, kv, kk, ka, kp)
@@ -411,7 +417,7 @@ def _roads_at(t, const, x0, V, kt, kx, kv, kk, ka, kp, rx, rz, rs, rlo, rhi, tof
     return vel, acc
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _locate(u, v, a, t0, h, nt, ne, c, armed, st, dm, trig, gend, const, x0, V, kt, kx, kv,
             kk, ka, kp, rx, rz, rs, rlo, rhi, toff, kidx, tdof, Kt, Ct, Fst, eg, ecb, ecr, b,
             Mm, mdiag, Kc, Cc, Sinv, Fk, sidx, beta, gamma, tol, F1, ut, vt, at, rw, tw, dw,
@@ -423,6 +429,7 @@ def _locate(u, v, a, t0, h, nt, ne, c, armed, st, dm, trig, gend, const, x0, V, 
     the step start, so the switch lies on the discrete solution. Returns the sub-step length
     [s] and the event index of the earliest switch.
     """
+    n = u.shape[0]
     best_h = h
     best = -1
     nev = trig.shape[0]
@@ -452,9 +459,9 @@ def _locate(u, v, a, t0, h, nt, ne, c, armed, st, dm, trig, gend, const, x0, V, 
                     hc = 0.5 * (ha + hb)
                 vel, acc = _roads_at(t0 + hc, const, x0, V, kt, kx, kv, kk, ka, kp, rx, rz, rs,
                                      rlo, rhi, toff, kidx, Z, S)
-                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1)
+                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n)
                 _step(u, v, a, hc, F1, Mm, mdiag, Kc, Cc, Sinv, sidx, False, beta, gamma,
-                      ut, vt, at, rw, tw, dw, W)
+                      ut, vt, at, rw, tw, dw, W, n)
                 gc = _event_value(ev, nt, ne, c, st, dm, ut, vt, Z, S, vel, tdof, Kt, Ct,
                                   Fst, eg, ecb, ecr)
                 if abs(gc) <= tl or hb - ha <= 1e-13:
@@ -477,66 +484,94 @@ def _locate(u, v, a, t0, h, nt, ne, c, armed, st, dm, trig, gend, const, x0, V, 
     return best_h, best
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
             tk, tklo, tkhi, eg, ecb, ekb, ecr, ekr, edc, b,
-            const, x0, V, kt, kx, kv, kk, ka, kp0,
-            t_grid, dt, beta, gamma, q0, st0, keys, Kc, Cc, Sinv, Fk, meta,
-            T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, ev_item, ev_kind, ev_row, tol, split):
-    """The crossing loop. Writes one row per grid instant and per switch, in time order;
-    returns ``(rows, switches)``, or switches beyond the capacity of ``ev_row`` when it was too
-    small (the caller retries with more room).
+            const, x0, V, kt, kx, kv, kk, ka,
+            t_grid, first, dt, beta, gamma, keys, Kc, Cc, Sinv, Fk, meta,
+            fw, W, rw2, iw, bw, st, dm, gend,
+            T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, ev_item, ev_kind, ev_row, tol, split, tag):
+    """The crossing loop over the steps of ``t_grid``. Writes one row per grid instant and per
+    switch, in time order; returns ``(rows, switches)``, or switches beyond the capacity of
+    ``ev_row`` when it was too small (the caller restores the workspace and retries with more
+    room).
+
+    The loop resumes where the previous call ended: the state lives in the workspace
+    (``fw``: displacements, rates, accelerations and scratch; ``rw2``: road under the tyres;
+    ``iw``: road pieces, next kinks, speed piece and cache slot; ``bw``: contact, armed,
+    kink and trigger flags; ``st``, ``dm``: stop and damper states). With ``first`` set the
+    workspace holds ``q0`` in ``fw[0]``, the start stop states in ``st`` and the start speed
+    piece in ``iw[2, 0]``, and row 0 is written at ``t_grid[0]``; otherwise ``t_grid[0]`` is
+    the instant the previous call ended on and is not written again.
 
     Kink lists: ``tk[tklo[i]:tkhi[i]]`` are the instants at which tyre ``i`` passes the samples
-    of its road (aligned with them), and list ``nt`` holds the speed-profile nodes."""
-    n = Mm.shape[0]
+    of its road (aligned with them), and list ``nt`` holds the speed-profile nodes.
+
+    ``tag`` is a tuple of ``n`` zeros: its length is part of its type, so the kernel is
+    compiled (and cached) once per number of coordinates with ``n`` a constant, and the small
+    loops of the inlined step are unrolled as in a kernel written for that vehicle."""
+    n = len(tag)
     nt = tdof.shape[0]
     ne = eg.shape[0]
     nevf = nt + 3 * ne
     cap = ev_row.shape[0]
-    rw = np.empty(n)
-    tw = np.empty(n)
-    dw = np.empty(n)
-    W = np.empty((n, n + 1))
-    F1 = np.empty(n)
-    u = q0.copy()
-    v = np.zeros(n)
-    a = np.zeros(n)
-    un = np.empty(n)
-    vn = np.empty(n)
-    an = np.empty(n)
-    ut = np.empty(n)
-    vt = np.empty(n)
-    at = np.empty(n)
-    Z = np.empty(nt)
-    S = np.empty(nt)
-    Za = np.empty(nt)
-    Sa = np.empty(nt)
-    kidx = np.zeros(nt, dtype=np.int64)
-    c = np.ones(nt, dtype=np.bool_)
-    armed = np.zeros(nt, dtype=np.bool_)
-    st = st0.copy()
-    dm = np.zeros(ne, dtype=np.int64)
-    trig = np.zeros(nevf, dtype=np.bool_)
-    gend = np.zeros(nevf)
-    nk = np.empty(nt + 1, dtype=np.int64)       # next kink strictly ahead, per list
-    kink = np.zeros(nt + 1, dtype=np.bool_)
-    kp = kp0
+    u = fw[0]
+    v = fw[1]
+    a = fw[2]
+    un = fw[3]
+    vn = fw[4]
+    an = fw[5]
+    ut = fw[6]
+    vt = fw[7]
+    at = fw[8]
+    rw = fw[9]
+    tw = fw[10]
+    dw = fw[11]
+    F1 = fw[12]
+    col = fw[13]
+    Z = rw2[0]
+    S = rw2[1]
+    Za = rw2[2]
+    Sa = rw2[3]
+    kidx = iw[0, :nt]
+    nk = iw[1]                                  # next kink strictly ahead, per list
+    ks = iw[2]                                  # [speed piece, cache slot]
+    c = bw[0, :nt]
+    armed = bw[1, :nt]
+    kink = bw[2, :nt + 1]
+    trig = bw[3, :nevf]
     nev = 0
-    sidx = _state_index(c, st, dm, Mm, Kb, Cb, tdof, Kt, Ct, eg, ecb, ekb, ecr, ekr, edc,
-                        dt, beta, gamma, keys, Kc, Cc, Sinv, Fk, meta, W)
-    vel, acc = _roads_at(0.0, const, x0, V, kt, kx, kv, kk, ka, kp, rx, rz, rs, rlo, rhi, toff,
-                         kidx, Z, S)
-    _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1)
-    _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W)
-    _row(0, 0.0, u, v, a, Z, S, vel, c, st, False, tdof, Kt, Ct, Fst,
-         T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW)
-    m = 1
-    for i in range(nt + 1):
-        j = tklo[i]
-        while j < tkhi[i] and tk[j] <= 0.0:
-            j += 1
-        nk[i] = j
+    m = 0
+    vel = V
+    acc = 0.0
+    if first:
+        for i in range(n):
+            v[i] = 0.0
+            a[i] = 0.0
+        for i in range(nt):
+            kidx[i] = 0
+            c[i] = True
+            armed[i] = False
+        for e in range(ne):
+            dm[e] = 0
+        kp = ks[0]
+        sidx = _state_index(c, st, dm, Mm, Kb, Cb, tdof, Kt, Ct, eg, ecb, ekb, ecr, ekr, edc,
+                            dt, beta, gamma, keys, Kc, Cc, Sinv, Fk, meta, W, col)
+        vel, acc = _roads_at(t_grid[0], const, x0, V, kt, kx, kv, kk, ka, kp, rx, rz, rs, rlo,
+                             rhi, toff, kidx, Z, S)
+        _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n)
+        _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W)
+        _row(0, t_grid[0], u, v, a, Z, S, vel, c, st, False, tdof, Kt, Ct, Fst,
+             T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, n)
+        m = 1
+        for i in range(nt + 1):
+            j = tklo[i]
+            while j < tkhi[i] and tk[j] <= t_grid[0]:
+                j += 1
+            nk[i] = j
+    else:
+        kp = ks[0]
+        sidx = ks[1]
     n_grid = t_grid.shape[0]
     for step in range(1, n_grid):
         t0 = t_grid[step - 1]
@@ -563,9 +598,9 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                 else:
                     Z[i], S[i], kidx[i] = _road(rx, rz, rs, rlo[i], rhi[i], xf - toff[i],
                                                 kidx[i])
-            _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1)
+            _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n)
             _step(u, v, a, dt, F1, Mm, mdiag, Kc, Cc, Sinv, sidx, True, beta, gamma,
-                  un, vn, an, rw, tw, dw, W)
+                  un, vn, an, rw, tw, dw, W, n)
             if not _triggers(nt, ne, c, armed, st, dm, un, vn, Z, S, vel, tdof, Kt, Ct, Fst,
                              eg, ecb, ekb, ecr, ekr, edc, trig, gend):
                 for i in range(n):
@@ -576,7 +611,7 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                     if not c[i] and not armed[i]:
                         armed[i] = Fst[i] / Kt[i] + Z[i] - u[tdof[i]] <= 0.0
                 _row(m, t_final, u, v, a, Z, S, vel, c, st, False, tdof, Kt, Ct, Fst,
-                     T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW)
+                     T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, n)
                 m += 1
                 continue
         # general path: sub-steps at kinks and located switches
@@ -613,9 +648,9 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                         r = rlo[i] + (j - tklo[i])
                         S[i] = rs[r - 1] if j > tklo[i] else 0.0
                         Z[i] = rz[r]
-                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1)
+                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n)
                 _step(u, v, a, h, F1, Mm, mdiag, Kc, Cc, Sinv, sidx, full, beta, gamma,
-                      un, vn, an, rw, tw, dw, W)
+                      un, vn, an, rw, tw, dw, W, n)
                 anyt = _triggers(nt, ne, c, armed, st, dm, un, vn, Z, S, vel, tdof, Kt, Ct,
                                  Fst, eg, ecb, ekb, ecr, ekr, edc, trig, gend)
                 if not anyt or guard > 16:
@@ -631,9 +666,9 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                 vel, acc = _roads_at(te, const, x0, V, kt, kx, kv, kk, ka, kp, rx, rz, rs, rlo,
                                      rhi, toff, kidx, Za, Sa)
                 if hc > 0.0:
-                    _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Za, Sa, vel, acc, b, F1)
+                    _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Za, Sa, vel, acc, b, F1, n)
                     _step(u, v, a, hc, F1, Mm, mdiag, Kc, Cc, Sinv, sidx, False, beta,
-                          gamma, ut, vt, at, rw, tw, dw, W)
+                          gamma, ut, vt, at, rw, tw, dw, W, n)
                     for i in range(n):
                         u[i] = ut[i]
                         v[i] = vt[i]
@@ -655,13 +690,13 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                     dm[el] = 1 - dm[el]
                     kind = EXTENSION if dm[el] == 1 else COMPRESSION
                 sidx = _state_index(c, st, dm, Mm, Kb, Cb, tdof, Kt, Ct, eg, ecb, ekb, ecr,
-                                    ekr, edc, dt, beta, gamma, keys, Kc, Cc, Sinv, Fk, meta, W)
-                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Za, Sa, vel, acc, b, F1)
+                                    ekr, edc, dt, beta, gamma, keys, Kc, Cc, Sinv, Fk, meta, W, col)
+                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Za, Sa, vel, acc, b, F1, n)
                 _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W)
                 if nev >= cap:
                     return m, nev + 1          # out of room: the caller retries
                 _row(m, te, u, v, a, Za, Sa, vel, c, st, True, tdof, Kt, Ct, Fst,
-                     T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW)
+                     T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, n)
                 ev_item[nev] = ev
                 ev_kind[nev] = kind
                 ev_row[nev] = m
@@ -694,7 +729,7 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                         j = nk[i] - tklo[i]
                         r = rlo[i] + j - 1
                         S[i] = rs[r] if j - 1 < rhi[i] - rlo[i] - 1 else 0.0
-                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1)
+                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n)
                 _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W)
             # re-contact is armed once the airborne tyre is clear of the road (delta <= 0)
             for i in range(nt):
@@ -705,8 +740,10 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
             if t0 >= t_final:
                 break
         _row(m, t_final, u, v, a, Z, S, vel, c, st, False, tdof, Kt, Ct, Fst,
-             T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW)
+             T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, n)
         m += 1
+    ks[0] = kp
+    ks[1] = sidx
     return m, nev
 
 
@@ -807,9 +844,9 @@ def kinematics_arrays(speed, x_start):
     return False, float(speed.speed_at(x_start)), t, x, v, k, a, p0
 
 
-def integrate(system, roads, speed, t_grid, x_start, q0, *, dt, beta=0.25, gamma=0.5,
-              split_at_samples=True, event_capacity=256) -> KernelOutput:
-    """Integrate one crossing with Newmark's method and located switches.
+class NewmarkRun:
+    """One crossing integrated by Newmark's method with located switches, in as many calls of
+    :meth:`advance` as wanted (a long crossing is then never held whole in memory).
 
     Parameters
     ----------
@@ -821,8 +858,6 @@ def integrate(system, roads, speed, t_grid, x_start, q0, *, dt, beta=0.25, gamma
         offset_i``.
     speed : float or bumpsim.SpeedProfile
         Forward speed V [m/s], > 0, or the front axle's speed profile ``v(x)``.
-    t_grid : ndarray, shape (m,)
-        Grid instants [s], increasing, ``t_grid[0] = 0``; steps of ``dt`` except possibly the last.
     x_start : float
         Front-axle position at t = 0 [m].
     q0 : ndarray, shape (n,)
@@ -835,94 +870,132 @@ def integrate(system, roads, speed, t_grid, x_start, q0, *, dt, beta=0.25, gamma
         End a sub-step wherever a tyre passes a road sample (a kink of the piecewise-linear
         road, where the road rate ``dZ/dt`` jumps), and recompute the acceleration there. This
         keeps second-order convergence on sampled roads.
-    event_capacity : int
-        Initial room for switch instants; grown automatically if exceeded.
     """
-    sys_ = as_system(system)
-    n = sys_.n_dof
-    tyres = sys_.tyres
-    nt = len(tyres)
-    if len(roads) != nt:
-        raise ValueError(f"{nt} tyres need {nt} road lines, got {len(roads)}")
-    Mm = np.ascontiguousarray(sys_.mass)
-    mdiag = bool(np.all(Mm == np.diag(np.diag(Mm))))
-    tdof = np.array([t.dof for t in tyres], dtype=np.int64)
-    Kt = np.array([t.stiffness for t in tyres], dtype=float)
-    Ct = np.array([t.damping for t in tyres], dtype=float)
-    Fst = np.array([t.static_load for t in tyres], dtype=float)
-    toff = np.array([t.offset for t in tyres], dtype=float)
-    rx, rz, rs, rlo, rhi = _pack_roads(roads)
-    els = sys_.elements
-    ne = len(els)
-    eg = np.array([e.g for e in els], dtype=float).reshape(ne, n)
-    ekb = np.array([e.bump_stiffness if e.has_bump_stop else 0.0 for e in els])
-    ecb = np.array([e.bump_clearance if e.has_bump_stop else 0.0 for e in els])
-    ekr = np.array([e.rebound_stiffness if e.has_rebound_stop else 0.0 for e in els])
-    ecr = np.array([e.rebound_clearance if e.has_rebound_stop else 0.0 for e in els])
-    edc = np.array([e.damping_rebound - e.damping for e in els], dtype=float)
-    b = np.ascontiguousarray(sys_.load_transfer, dtype=float)
-    x0 = float(x_start)
-    const, V, kt, kx, kv, kk, ka, kp0 = kinematics_arrays(speed, x0)
-    # instants at which each tyre passes each sample of its road, then the speed nodes
-    lists = []
-    for i in range(nt):
-        xr = rx[rlo[i]:rhi[i]] + toff[i]
-        lists.append((xr - x0) / V if const else speed.time_at(xr, x0))
-    lists.append(kt[1:] if not const else np.zeros(0))
-    tklo = np.cumsum([0] + [a.size for a in lists[:-1]]).astype(np.int64)
-    tkhi = tklo + np.array([a.size for a in lists], dtype=np.int64)
-    tk = np.concatenate(lists)
-    q0 = np.ascontiguousarray(q0, dtype=float)
-    # stop states at the start (free at static equilibrium, unless the start is deflected)
-    s0 = eg @ q0 if ne else np.zeros(0)
-    st0 = np.zeros(ne, dtype=np.int64)
-    st0[(ekb > 0) & (s0 > ecb)] = 1
-    st0[(ekr > 0) & (s0 < -ecr)] = -1
-    # tolerances of the event roots: force [N] for tyres in contact, gap [m] airborne,
-    # deflection [m] for stops, deflection rate [m/s] for dampers
-    tol = np.concatenate([1e-10 * Fst, np.full(2 * ne, 1e-13), np.full(ne, 1e-12)])
-    n_grid = t_grid.shape[0]
-    cap_states = CACHE_SIZE
-    keys = np.full(cap_states, -1, dtype=np.int64)
-    Kc = np.empty((cap_states, n, n))
-    Cc = np.empty((cap_states, n, n))
-    Sinv = np.empty((cap_states, n, n))
-    Fk = np.empty((cap_states, n))
-    cap = int(event_capacity)
-    while True:
-        meta = np.zeros(2, dtype=np.int64)
-        keys[:] = -1
-        rows = n_grid + cap
-        T = np.empty(rows)
-        Q = np.empty((rows, n))
-        QD = np.empty((rows, n))
-        QDD = np.empty((rows, n))
-        ZR = np.empty((rows, nt))
-        SR = np.empty((rows, nt))
-        FC = np.empty((rows, nt))
-        CT = np.empty((rows, nt), dtype=np.int8)
-        ES = np.empty((rows, ne), dtype=np.int8)
-        SW = np.empty(rows, dtype=np.bool_)
-        ev_item = np.empty(cap, dtype=np.int64)
-        ev_kind = np.empty(cap, dtype=np.int8)
-        ev_row = np.empty(cap, dtype=np.int64)
-        m, nev = _kernel(Mm, mdiag, sys_.stiffness, sys_.damping, tdof, Kt, Ct, Fst, toff,
-                         rx, rz, rs, rlo, rhi, tk, tklo, tkhi, eg, ecb, ekb, ecr, ekr, edc, b,
-                         const, x0, V, kt, kx, kv, kk, ka, kp0, t_grid, float(dt), float(beta),
-                         float(gamma), q0, st0, keys, Kc, Cc, Sinv, Fk, meta,
-                         T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, ev_item, ev_kind, ev_row,
-                         tol, bool(split_at_samples))
-        if nev <= cap:
-            break
-        cap *= 4
-    ev_item, ev_kind, ev_row = ev_item[:nev], ev_kind[:nev], ev_row[:nev]
-    is_tyre = ev_item < nt
-    is_el = ~is_tyre
-    el_index = np.where(ev_item[is_el] < nt + 2 * ne, (ev_item[is_el] - nt) // 2,
-                        ev_item[is_el] - nt - 2 * ne)
-    return KernelOutput(t=T[:m], q=Q[:m], qdot=QD[:m], qddot=QDD[:m], road=ZR[:m],
-                        slope=SR[:m], force=FC[:m], contact=CT[:m], stop=ES[:m],
-                        is_switch=SW[:m], event_axle=ev_item[is_tyre].astype(np.int8),
-                        event_kind=ev_kind[is_tyre], event_row=ev_row[is_tyre],
-                        element_index=el_index.astype(np.int64),
-                        element_kind=ev_kind[is_el], element_row=ev_row[is_el])
+
+    def __init__(self, system, roads, speed, x_start, q0, *, dt, beta=0.25, gamma=0.5,
+                 split_at_samples=True):
+        sys_ = as_system(system)
+        n = sys_.n_dof
+        tyres = sys_.tyres
+        nt = len(tyres)
+        if len(roads) != nt:
+            raise ValueError(f"{nt} tyres need {nt} road lines, got {len(roads)}")
+        Mm = np.ascontiguousarray(sys_.mass)
+        tdof = np.array([t.dof for t in tyres], dtype=np.int64)
+        Kt = np.array([t.stiffness for t in tyres], dtype=float)
+        Ct = np.array([t.damping for t in tyres], dtype=float)
+        Fst = np.array([t.static_load for t in tyres], dtype=float)
+        toff = np.array([t.offset for t in tyres], dtype=float)
+        rx, rz, rs, rlo, rhi = _pack_roads(roads)
+        els = sys_.elements
+        ne = len(els)
+        eg = np.array([e.g for e in els], dtype=float).reshape(ne, n)
+        ekb = np.array([e.bump_stiffness if e.has_bump_stop else 0.0 for e in els])
+        ecb = np.array([e.bump_clearance if e.has_bump_stop else 0.0 for e in els])
+        ekr = np.array([e.rebound_stiffness if e.has_rebound_stop else 0.0 for e in els])
+        ecr = np.array([e.rebound_clearance if e.has_rebound_stop else 0.0 for e in els])
+        edc = np.array([e.damping_rebound - e.damping for e in els], dtype=float)
+        b = np.ascontiguousarray(sys_.load_transfer, dtype=float)
+        x0 = float(x_start)
+        const, V, kt, kx, kv, kk, ka, kp0 = kinematics_arrays(speed, x0)
+        # instants at which each tyre passes each sample of its road, then the speed nodes
+        lists = []
+        for i in range(nt):
+            xr = rx[rlo[i]:rhi[i]] + toff[i]
+            lists.append((xr - x0) / V if const else speed.time_at(xr, x0))
+        lists.append(kt[1:] if not const else np.zeros(0))
+        tklo = np.cumsum([0] + [a.size for a in lists[:-1]]).astype(np.int64)
+        tkhi = tklo + np.array([a.size for a in lists], dtype=np.int64)
+        tk = np.concatenate(lists)
+        # tolerances of the event roots: force [N] for tyres in contact, gap [m] airborne,
+        # deflection [m] for stops, deflection rate [m/s] for dampers
+        tol = np.concatenate([1e-10 * Fst, np.full(2 * ne, 1e-13), np.full(ne, 1e-12)])
+        self._model = (Mm, bool(np.all(Mm == np.diag(np.diag(Mm)))), sys_.stiffness,
+                       sys_.damping, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi, tk, tklo,
+                       tkhi, eg, ecb, ekb, ecr, ekr, edc, b, const, x0, V, kt, kx, kv, kk, ka)
+        self._numerics = (float(dt), float(beta), float(gamma))
+        self._tol = tol
+        self._split = bool(split_at_samples)
+        self.n_dof, self.n_tyres, self.n_elements = n, nt, ne
+        # the workspace: the state carried from one call to the next, scratch, and the cache
+        # of switch states
+        q0 = np.ascontiguousarray(q0, dtype=float)
+        s0 = eg @ q0 if ne else np.zeros(0)
+        st0 = np.zeros(ne, dtype=np.int64)
+        st0[(ekb > 0) & (s0 > ecb)] = 1          # stop states at the start (free at static
+        st0[(ekr > 0) & (s0 < -ecr)] = -1        # equilibrium, unless the start is deflected)
+        nevf = nt + 3 * ne
+        fw = np.zeros((14, n))
+        fw[0] = q0
+        iw = np.zeros((3, nt + 1), dtype=np.int64)
+        iw[2, 0] = kp0
+        self._work = [np.full(CACHE_SIZE, -1, dtype=np.int64),          # keys
+                      np.zeros((CACHE_SIZE, n, n)), np.zeros((CACHE_SIZE, n, n)),  # K(c), C(c)
+                      np.zeros((CACHE_SIZE, n, n)), np.zeros((CACHE_SIZE, n)),     # S^-1, F(c)
+                      np.zeros(2, dtype=np.int64),                                 # slots
+                      fw, np.zeros((n, n + 1)), np.zeros((4, nt)), iw,
+                      np.zeros((4, max(nt + 1, nevf)), dtype=np.bool_), st0,
+                      np.zeros(ne, dtype=np.int64), np.zeros(nevf)]
+        self._first = True
+        self.t = None
+        """Instant [s] the run has reached (None before the first call)."""
+
+    def advance(self, t_grid, event_capacity=256) -> KernelOutput:
+        """Integrate over the grid instants ``t_grid`` [s] and return their rows.
+
+        On the first call ``t_grid[0]`` is the start (t = 0, written as the first row); on the
+        next ones it must be the instant the previous call ended on (not written again).
+        Steps are of ``dt`` except possibly the last. ``event_capacity`` is the initial room
+        for switch instants, grown automatically if exceeded.
+        """
+        t_grid = np.ascontiguousarray(t_grid, dtype=float)
+        if not self._first and t_grid[0] != self.t:
+            raise ValueError(f"the run is at t = {self.t!r} s, the grid starts at "
+                             f"{t_grid[0]!r} s")
+        n, nt, ne = self.n_dof, self.n_tyres, self.n_elements
+        dt, beta, gamma = self._numerics
+        saved = [w.copy() for w in self._work]
+        cap = int(event_capacity)
+        while True:
+            rows = t_grid.shape[0] + cap
+            out = (np.empty(rows), np.empty((rows, n)), np.empty((rows, n)),
+                   np.empty((rows, n)), np.empty((rows, nt)), np.empty((rows, nt)),
+                   np.empty((rows, nt)), np.empty((rows, nt), dtype=np.int8),
+                   np.empty((rows, ne), dtype=np.int8), np.empty(rows, dtype=np.bool_))
+            ev_item = np.empty(cap, dtype=np.int64)
+            ev_kind = np.empty(cap, dtype=np.int8)
+            ev_row = np.empty(cap, dtype=np.int64)
+            m, nev = _kernel(*self._model, t_grid, self._first, dt, beta, gamma, *self._work,
+                             *out, ev_item, ev_kind, ev_row, self._tol, self._split, (0,) * n)
+            if nev <= cap:
+                break
+            for w, s in zip(self._work, saved):     # out of room: from the call's start again
+                w[...] = s
+            cap *= 4
+        self._first = False
+        self.t = float(t_grid[-1])
+        T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW = out
+        ev_item, ev_kind, ev_row = ev_item[:nev], ev_kind[:nev], ev_row[:nev]
+        is_tyre = ev_item < nt
+        is_el = ~is_tyre
+        el_index = np.where(ev_item[is_el] < nt + 2 * ne, (ev_item[is_el] - nt) // 2,
+                            ev_item[is_el] - nt - 2 * ne)
+        return KernelOutput(t=T[:m], q=Q[:m], qdot=QD[:m], qddot=QDD[:m], road=ZR[:m],
+                            slope=SR[:m], force=FC[:m], contact=CT[:m], stop=ES[:m],
+                            is_switch=SW[:m], event_axle=ev_item[is_tyre].astype(np.int8),
+                            event_kind=ev_kind[is_tyre], event_row=ev_row[is_tyre],
+                            element_index=el_index.astype(np.int64),
+                            element_kind=ev_kind[is_el], element_row=ev_row[is_el])
+
+
+def integrate(system, roads, speed, t_grid, x_start, q0, *, dt, beta=0.25, gamma=0.5,
+              split_at_samples=True, event_capacity=256) -> KernelOutput:
+    """Integrate one crossing with Newmark's method and located switches.
+
+    The whole crossing in one call of :class:`NewmarkRun` (see there for the parameters);
+    ``t_grid`` [s] are the grid instants, increasing, ``t_grid[0] = 0``, steps of ``dt`` except
+    possibly the last.
+    """
+    run = NewmarkRun(system, roads, speed, x_start, q0, dt=dt, beta=beta, gamma=gamma,
+                     split_at_samples=split_at_samples)
+    return run.advance(t_grid, event_capacity=event_capacity)
