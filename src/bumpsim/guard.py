@@ -298,12 +298,13 @@ def study_estimate(study, *, workers=1, plots=True, what=None) -> Estimate:
     v_min = min(study.speeds_kmh) / 3.6
     steps_one = crossing_steps(travel, v_min, study.dt)
     rows_one = crossing_steps(travel, v_min, study.output_dt)
-    segments = 2 * _study_covered_length(study) / study.deficit["segment_length"]
+    n_tyres = max(study.tyres_of(v) for v in study.vehicles)
+    segments = n_tyres * _study_covered_length(study) / study.deficit["segment_length"]
     samples = L / study.road_dx
     per_worker = (BASE_MEMORY + STEP_MEMORY * steps_one + SEGMENT_MEMORY * segments
                   + SAMPLE_MEMORY * samples
                   + (OUTPUT_ROW_MEMORY * rows_one if study.keep_timeseries != "none" else 0))
-    rows = 2 * n
+    rows = float(study.n_rows) if study.fleet is None else 2 * n
     memory = BASE_MEMORY + min(workers, max(1, count_chunks(study))) * per_worker \
         + 600.0 * rows   # the main process reads every row for the final tables
     n_series = {"none": 0.0, "first": n / max(study.realisations, 1),

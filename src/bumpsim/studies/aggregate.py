@@ -10,10 +10,14 @@ from scipy.stats import norm
 from ..escaping import markdown_cell
 
 __all__ = ["wilson_interval", "crossing_table", "aggregate", "GROUP_COLUMNS",
-           "CRITERIA", "aggregate_markdown"]
+           "CRITERIA", "aggregate_markdown", "axle_of", "AXLE_OF_TYRE"]
 
 #: One aggregate row per combination of these columns.
 GROUP_COLUMNS = ["vehicle", "speed_kmh", "roughness", "obstacle"]
+
+#: Columns of a driver study's rows ([driver]) carried into the aggregate: the speed at the
+#: obstacle [km/h], a function of the approach speed ``speed_kmh``.
+DRIVER_COLUMNS = ["bump_speed_kmh"]
 
 #: Criteria of a crossing: name -> per-axle row test.
 CRITERIA = {
@@ -58,15 +62,30 @@ def wilson_interval(k, n, confidence=0.95):
     return low, high
 
 
+#: The axle of a row's tyre: the half car's ``front``/``rear`` themselves, the full car's
+#: wheels ``fl, fr`` on the front axle and ``rl, rr`` on the rear one (SPEC-vehicles V1).
+AXLE_OF_TYRE = {"front": "front", "rear": "rear", "fl": "front", "fr": "front",
+                "rl": "rear", "rr": "rear"}
+
+
+def axle_of(tyre) -> str:
+    """The axle (``front`` or ``rear``) of a row's ``axle`` value (a tyre name); another name
+    is its own axle."""
+    return AXLE_OF_TYRE.get(tyre, tyre)
+
+
 def crossing_table(rows: pd.DataFrame) -> pd.DataFrame:
-    """One line per crossing (both axles merged): criteria met by either axle and per axle."""
-    keys = ["crossing"] + GROUP_COLUMNS + ["realisation"]
+    """One line per crossing (all its tyres merged): criteria met by any tyre, and per axle
+    (``*_front``: any tyre of the front axle, both front wheels of a full car)."""
+    keys = ["crossing"] + GROUP_COLUMNS + [c for c in DRIVER_COLUMNS if c in rows] \
+        + ["realisation"]
     out = rows[keys].drop_duplicates("crossing").set_index("crossing")
+    axles = rows["axle"].map(axle_of)
     for name, test in CRITERIA.items():
-        hit = rows.assign(_hit=test(rows))
+        hit = rows.assign(_hit=test(rows), _axle=axles)
         out[name] = hit.groupby("crossing")["_hit"].any()
         for axle in ("front", "rear"):
-            out[f"{name}_{axle}"] = hit[hit["axle"] == axle].set_index("crossing")["_hit"]
+            out[f"{name}_{axle}"] = hit[hit["_axle"] == axle].groupby("crossing")["_hit"].any()
     out["max_D_percent"] = rows.groupby("crossing")["max_D_percent"].max()
     out["airborne_length_m"] = rows.groupby("crossing")["airborne_length_m"].sum()
     return out.reset_index()
@@ -75,21 +94,23 @@ def crossing_table(rows: pd.DataFrame) -> pd.DataFrame:
 def aggregate(rows: pd.DataFrame, confidence=0.95) -> pd.DataFrame:
     """P(field 3) and P(lift-off) per vehicle, speed, roughness and obstacle.
 
-    A crossing counts for a criterion when either axle meets it (columns ``*_front`` and
-    ``*_rear`` give each axle alone). Probabilities are the fraction of realisations; the
+    A crossing counts for a criterion when any of its tyres meets it (columns ``*_front`` and
+    ``*_rear`` give each axle alone: its tyre, or either wheel of that axle of a full car). Probabilities are the fraction of realisations; the
     interval is Wilson's score interval at ``confidence``.
 
     Parameters
     ----------
     rows : pandas.DataFrame
-        The study rows (one per crossing and axle).
+        The study rows (one per crossing and tyre: two for a half car, four for a full car).
     confidence : float
         Confidence level of the interval [-].
 
     Returns
     -------
     pandas.DataFrame
-        ``vehicle, speed_kmh, roughness, obstacle, n_crossings``, then for each criterion
+        ``vehicle, speed_kmh, roughness, obstacle`` (a driver study: then ``bump_speed_kmh``,
+        the speed at the obstacle [km/h] of the approach speed ``speed_kmh``),
+        ``n_crossings``, then for each criterion
         ``k_<c>, p_<c>, p_<c>_low, p_<c>_high, p_<c>_front, p_<c>_rear``, and
         ``mean_max_D_percent`` [%], ``mean_airborne_length_m`` [m].
     """
@@ -109,6 +130,9 @@ def aggregate(rows: pd.DataFrame, confidence=0.95) -> pd.DataFrame:
             out[f"p_{name}_{axle}"] = g[f"{name}_{axle}"].mean()
     out["mean_max_D_percent"] = g["max_D_percent"].mean()
     out["mean_airborne_length_m"] = g["airborne_length_m"].mean()
+    for c in DRIVER_COLUMNS:
+        if c in per:
+            out.insert(0, c, g[c].first())
     out = out.reset_index()
     # the study's own order (vehicles, roughness, obstacles as listed; speeds ascending)
     for c in GROUP_COLUMNS:
@@ -122,7 +146,10 @@ def aggregate(rows: pd.DataFrame, confidence=0.95) -> pd.DataFrame:
 def aggregate_markdown(table: pd.DataFrame, confidence=0.95) -> str:
     """The aggregate as a Markdown table (probabilities in %, with their interval)."""
     pct = int(round(confidence * 100))
-    head = ["vehicle", "speed [km/h]", "roughness", "obstacle", "n",
+    driver = "bump_speed_kmh" in table
+    head = ["vehicle", "approach speed [km/h]" if driver else "speed [km/h]"] \
+        + (["speed at the bump [km/h]"] if driver else []) + [
+            "roughness", "obstacle", "n",
             f"P(field 3) [%] ({pct} % CI)", f"P(lift-off) [%] ({pct} % CI)", "mean max D [%]"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
 
@@ -133,7 +160,8 @@ def aggregate_markdown(table: pd.DataFrame, confidence=0.95) -> str:
     for _, r in table.iterrows():
         md = r["mean_max_D_percent"]
         lines.append("| " + " | ".join([
-            markdown_cell(r["vehicle"]), f"{r['speed_kmh']:g}", markdown_cell(r["roughness"]),
+            markdown_cell(r["vehicle"]), f"{r['speed_kmh']:g}"] + (
+            [f"{r['bump_speed_kmh']:g}"] if driver else []) + [markdown_cell(r["roughness"]),
             markdown_cell(r["obstacle"]),
             str(int(r["n_crossings"])), cell(r, "field3"), cell(r, "liftoff"),
             "" if not math.isfinite(md) else f"{md:.1f}"]) + " |")

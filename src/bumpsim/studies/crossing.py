@@ -11,7 +11,7 @@ import numpy as np
 from .. import roadload
 from ..integrators.newmark import LIFTOFF
 from ..metrics import obstacle_windows
-from ..simulate import AXLES, simulate
+from ..simulate import simulate
 
 __all__ = ["crossing_rows", "ROW_METRICS", "COMFORT_METRICS"]
 
@@ -82,46 +82,11 @@ def crossing_rows(vehicle, profile, speed, *, dt, obstacle_start, segment_length
     timeseries : pandas.DataFrame or None
     """
     result = simulate(vehicle, profile, speed, dt=dt, output_dt=output_dt, contact=contact)
-    Fst = vehicle.static_loads
-    V = result.speed
     (window,) = obstacle_windows(profile.obstacles, [obstacle_start],
                                  covered_length=covered_length, segment_length=segment_length)
     deficit = result.deficit(obstacle_start, segment_length=segment_length,
                              covered_length=window.covered_length, thresholds=thresholds)
-    raw = result._raw
-    rows = []
-    for i, axle in enumerate(AXLES):
-        F = result.forces[:, i]
-        mine = raw.event_axle == i
-        kinds = raw.event_kind[mine]
-        times = raw.event_t[mine]
-        n_lift = int(np.count_nonzero(kinds == LIFTOFF))
-        airborne = 0.0
-        for j in np.nonzero(kinds == LIFTOFF)[0]:
-            t1 = times[j + 1] if j + 1 < kinds.size and kinds[j + 1] != LIFTOFF \
-                else result.t_end
-            airborne += V * (t1 - times[j])
-        d = deficit[deficit.axle == axle]
-        fields = d["field"].to_numpy()
-        D = d["D_percent"].to_numpy(dtype=float)
-        f_max = float(F.max())
-        rows.append({
-            "axle": axle,
-            "static_load_N": float(Fst[i]),
-            "max_D_percent": float(D.max()) if D.size else float("nan"),
-            "n_field1": int(np.count_nonzero(fields == 1)),
-            "n_field2": int(np.count_nonzero(fields == 2)),
-            "n_field3": int(np.count_nonzero(fields == 3)),
-            "n_liftoffs": n_lift,
-            "airborne_length_m": float(airborne),
-            "min_force_N": float(F.min()),
-            "max_force_N": f_max,
-            "airborne_fraction": float(airborne / (V * result.t_end)),
-            "peak_dynamic_factor": f_max / Fst[i],
-            # road-load metrics over the full resolution (time-weighted, trapezoid rule)
-            "dlc": roadload.dynamic_load_coefficient(F, Fst[i], result.t),
-            "fourth_power_factor": roadload.stress_factor(F, Fst[i], result.t, exponent=4.0),
-        })
+    rows = [_tyre_row(result, i, deficit) for i in range(len(result.system.tyres))]
     if comfort:
         c = result.comfort(fs=1000.0)
         for row in rows:
@@ -131,3 +96,46 @@ def crossing_rows(vehicle, profile, speed, *, dt, obstacle_start, segment_length
                        a_w_cg_m_s2=c["cg"]["a_w_m_s2"], vdv_cg_m_s1_75=c["cg"]["vdv_m_s1_75"])
     ts = result.timeseries if keep_timeseries else None
     return rows, ts
+
+
+def _tyre_row(result, i, deficit) -> dict:
+    """The :data:`ROW_METRICS` of tyre ``i`` of a crossing (any vehicle, any speed law)."""
+    raw = result._raw
+    ty = result.system.tyres[i]
+    Fst = ty.static_load
+    F = result.forces[:, i]
+    mine = raw.event_axle == i
+    kinds = raw.event_kind[mine]
+    times = raw.event_t[mine]
+    n_lift = int(np.count_nonzero(kinds == LIFTOFF))
+    airborne_t = 0.0
+    airborne = 0.0
+    varying = result.speed_profile is not None and not result.speed_profile.is_constant
+    for j in np.nonzero(kinds == LIFTOFF)[0]:
+        t1 = times[j + 1] if j + 1 < kinds.size and kinds[j + 1] != LIFTOFF else result.t_end
+        airborne_t += t1 - times[j]
+        # the road travelled while airborne: V dt at constant speed, x1(t1) - x1(t0) else
+        airborne += (float(result.front_position(t1) - result.front_position(times[j]))
+                     if varying else result.speed * (t1 - times[j]))
+    d = deficit[deficit.axle == ty.name]
+    fields = d["field"].to_numpy()
+    D = d["D_percent"].to_numpy(dtype=float)
+    f_max = float(F.max())
+    return {
+        "axle": ty.name,
+        "static_load_N": float(Fst),
+        "max_D_percent": float(D.max()) if D.size else float("nan"),
+        "n_field1": int(np.count_nonzero(fields == 1)),
+        "n_field2": int(np.count_nonzero(fields == 2)),
+        "n_field3": int(np.count_nonzero(fields == 3)),
+        "n_liftoffs": n_lift,
+        "airborne_length_m": float(airborne),
+        "min_force_N": float(F.min()),
+        "max_force_N": f_max,
+        "airborne_fraction": float(airborne / (result.speed * result.t_end)) if not varying
+        else float(airborne_t / result.t_end),
+        "peak_dynamic_factor": f_max / Fst,
+        # road-load metrics over the full resolution (time-weighted, trapezoid rule)
+        "dlc": roadload.dynamic_load_coefficient(F, Fst, result.t),
+        "fourth_power_factor": roadload.stress_factor(F, Fst, result.t, exponent=4.0),
+    }

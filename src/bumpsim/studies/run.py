@@ -103,18 +103,61 @@ def crossing_index(study: Study, iv, ispeed, ir, io, r) -> int:
              * len(study.obstacles) + io) * study.realisations + r)
 
 
-def study_road(study: Study, roughness: str, realisation: int, obstacle_index: int):
+def study_road(study: Study, roughness: str, realisation: int, obstacle_index: int, *,
+               two_track=False):
     """Road of realisation ``realisation`` of ``roughness`` with obstacle design
-    ``obstacle_index`` -> (Profile, x_b [m], seed)."""
-    from ..road import add_obstacles, roughness_profile
+    ``obstacle_index`` -> (Profile, x_b [m], seed).
+
+    ``two_track=True`` gives the road of the vehicles with a left and a right wheel line (full
+    cars): a :class:`bumpsim.road.TwoTrackProfile` whose two roughness tracks are independent
+    (:func:`bumpsim.road.synthesize_two_track` with the same seed, as ``bumpsim profile
+    --two-track``), so its left track is the one-track road of the single-line vehicles.
+    """
+    from ..road import add_obstacles, roughness_profile, synthesize_two_track
+    from ..road.profile import TwoTrackProfile
     seed = study.road_seed(roughness, realisation)
+    obstacles = study.obstacles[obstacle_index].build()
+    x_b = min(o.start for o in obstacles)
+    if two_track and roughness != FLAT_ROUGHNESS:
+        return (synthesize_two_track(roughness, study.road_length, study.road_dx, seed,
+                                     obstacles=obstacles, **study.synthesis), x_b, seed)
     if roughness == FLAT_ROUGHNESS:
         road = roughness_profile(FLAT_ROUGHNESS, seed, study.road_length, study.road_dx)
     else:
         road = roughness_profile(roughness, seed, study.road_length, study.road_dx,
                                  **study.synthesis)
-    obstacles = study.obstacles[obstacle_index].build()
-    return add_obstacles(road, obstacles), min(o.start for o in obstacles), seed
+    if two_track:
+        return TwoTrackProfile.from_roughness(road, None, obstacles), x_b, seed
+    return add_obstacles(road, obstacles), x_b, seed
+
+
+def two_track_vehicle(vehicle) -> bool:
+    """Whether a vehicle runs on two wheel lines (it has its own ``tyre_roads``: a full car)."""
+    return callable(getattr(vehicle, "tyre_roads", None))
+
+
+def crossing_speed(study: Study, obstacle_index: int, vehicle, speed_kmh: float):
+    """The speed law of one crossing and the row columns it adds.
+
+    Returns
+    -------
+    speed : float or SpeedProfile
+        ``speed_kmh / 3.6`` [m/s] in a study of constant speeds; with ``[driver]`` the driver's
+        :class:`bumpsim.SpeedProfile` for the approach speed ``speed_kmh`` [km/h] over the
+        obstacle design ``obstacle_index`` (its whole extent, a series from its first start to
+        its last end) and the vehicle's wheelbase.
+    columns : dict
+        ``{}``, or ``{"bump_speed_kmh": ...}``: the front axle's speed at the obstacle start
+        [km/h] (the approach speed itself is the row's ``speed_kmh``).
+    """
+    if study.driver is None:
+        return speed_kmh / 3.6, {}
+    built = study.obstacles[obstacle_index].build()
+    x_b = min(o.start for o in built)
+    extent = max(o.end for o in built) - x_b
+    profile = study.driver.profile(speed_kmh, x_b, extent, vehicle.wheelbase)
+    # the profile reaches the bump speed at x_b exactly (SpeedProfile.driver's node)
+    return profile, {"bump_speed_kmh": study.driver.bump_speed_kmh(speed_kmh)}
 
 
 def run_chunk(study: Study, chunk: Chunk) -> dict:
@@ -133,21 +176,25 @@ def run_chunk(study: Study, chunk: Chunk) -> dict:
     obstacle = study.obstacles[chunk.io].label
     records = []
     series = {}
+    kinds = sorted({two_track_vehicle(v) for v in study.vehicles})
     for r in range(chunk.r0, chunk.r1):
-        road, x_b, seed = study_road(study, rough, r, chunk.io)   # once per road, reused
+        roads = {two: study_road(study, rough, r, chunk.io, two_track=two)  # once per road
+                 for two in kinds}
         for iv, vehicle in enumerate(study.vehicles):
+            road, x_b, seed = roads[two_track_vehicle(vehicle)]
             for ispeed, v_kmh in enumerate(study.speeds_kmh):
                 keep = study.keep_timeseries == "all" or (
                     study.keep_timeseries == "first" and r == 0)
+                speed, extra = crossing_speed(study, chunk.io, vehicle, v_kmh)
                 rows, ts = crossing_rows(
-                    vehicle, road, v_kmh / 3.6, dt=study.dt, obstacle_start=x_b,
+                    vehicle, road, speed, dt=study.dt, obstacle_start=x_b,
                     keep_timeseries=keep, output_dt=study.output_dt, contact=study.contact,
                     comfort=study.comfort, **study.deficit)
                 n = crossing_index(study, iv, ispeed, chunk.ir, chunk.io, r)
                 for row in rows:
                     records.append({"crossing": n, "vehicle": vehicle.name, "speed_kmh": v_kmh,
-                                    "roughness": rough, "obstacle": obstacle, "realisation": r,
-                                    "seed": seed, **row})
+                                    **extra, "roughness": rough, "obstacle": obstacle,
+                                    "realisation": r, "seed": seed, **row})
                 if ts is not None:
                     series[n] = ts
     rows = pd.DataFrame.from_records(records)
@@ -225,7 +272,9 @@ def _unrecorded_problem(out, study, chunk):
     if "crossing" not in rows or sorted(rows["crossing"].unique().tolist()) != want:
         return f"{_chunk_file(chunk.id)} does not hold the crossings of its chunk"
     per = rows.groupby("crossing").size()
-    if per.nunique() != 1:
+    tyres = {v.name: study.tyres_of(v) for v in study.vehicles}
+    want_rows = rows.groupby("crossing")["vehicle"].first().map(tyres)
+    if not per.equals(want_rows.reindex(per.index).astype(per.dtype)):
         return f"{_chunk_file(chunk.id)} holds an incomplete crossing"
     for n in chunk_series(study, chunk):
         try:
@@ -346,9 +395,9 @@ def read_rows(out) -> pd.DataFrame:
     if not files:
         raise InputError(f"no finished chunk in {out}")
     df = pd.concat([_read_parquet(p) for p in files], ignore_index=True)
-    axle_order = df["axle"].map({"front": 0, "rear": 1})
-    return (df.assign(_a=axle_order).sort_values(["crossing", "_a"]).drop(columns="_a")
-            .reset_index(drop=True))
+    # every crossing's rows are written together in the vehicle's tyre order: a stable sort
+    # by crossing keeps it (front, rear; fl, fr, rl, rr)
+    return df.sort_values("crossing", kind="stable").reset_index(drop=True)
 
 
 def _holds_results(out) -> bool:
@@ -909,8 +958,8 @@ def write_outputs(out, study: Study, *, plots=True) -> dict:
     from ..escaping import csv_safe_frame
     out = Path(out)
     rows = read_rows(out)
-    n_expected = 2 * study.n_crossings
-    if len(rows) != n_expected or rows["crossing"].duplicated().sum() != study.n_crossings:
+    n_expected = study.n_rows
+    if len(rows) != n_expected or rows["crossing"].nunique() != study.n_crossings:
         raise InputError(f"{out}: the chunk files hold {len(rows)} rows, expected "
                          f"{n_expected}; use a new --out folder")
     finite_table(rows, f"{out}/rows.csv")
@@ -926,7 +975,8 @@ def write_outputs(out, study: Study, *, plots=True) -> dict:
                        f"speed, roughness and "
                        f"obstacle\n\n{study.n_crossings} crossings; P(field 3): some 40 cm "
                        f"segment with D > {study.deficit['thresholds'][1]:g} %; P(lift-off): "
-                       f"a tyre left the road; either axle. Wilson 95 % intervals.\n\n"
+                       f"a tyre left the road; on any axle (any wheel of a full car). Wilson 95 % "
+                       f"intervals.\n\n"
                        + aggregate_markdown(table))
     files = ["rows.csv", "aggregate.csv", "aggregate.md"]
     if plots:

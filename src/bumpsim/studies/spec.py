@@ -22,8 +22,8 @@ from .. import __version__
 from ..errors import InputError
 from ..vehicles import Vehicle
 
-__all__ = ["Study", "ObstacleSpec", "load_study", "study_from_dict", "KEEP_CHOICES",
-           "FLAT_ROUGHNESS", "road_seed"]
+__all__ = ["Study", "ObstacleSpec", "DriverSpec", "load_study", "study_from_dict",
+           "KEEP_CHOICES", "FLAT_ROUGHNESS", "road_seed"]
 
 #: Default integration step of studies [s]. A tenth of the single-crossing default: with the
 #: switch instants located inside the step, D(%) stays within 0.2 points and the lift-off count
@@ -39,7 +39,7 @@ FLAT_ROUGHNESS = "none"
 _TOP_KEYS = {"name", "description", "vehicles", "speeds_kmh", "roughness", "obstacles",
              "realisations", "seed", "dt", "output_dt", "keep_timeseries", "chunk_crossings",
              "contact", "comfort",
-             "road", "deficit",
+             "road", "deficit", "driver",
              "fleet", "speed", "traffic", "monte_carlo"}   # the last four: docs/studies.md, fleets
 _ROAD_KEYS = {"length", "dx", "obstacle_at", "method", "fade_in"}
 _DEFICIT_KEYS = {"segment_length", "covered_length", "thresholds"}
@@ -60,6 +60,13 @@ MAX_ROAD_SAMPLES = 1e8
 MAX_SERIES = 10_000
 #: Smallest integration step of a study [s].
 MIN_DT = 1e-7
+#: Keys of the ``[driver]`` table (driver speed profiles, SPEC-vehicles V4).
+_DRIVER_KEYS = {"approach_kmh", "bump_kmh", "decel_m_s2", "accel_m_s2", "h_cg"}
+#: Largest braking deceleration and acceleration of a driver [m/s^2]: about 1 g, the adhesion
+#: limit of a tyre on dry asphalt (friction coefficient near 1).
+MAX_DRIVER_ACCEL = 10.0
+#: Largest height of the centre of gravity above the road [m] (a tall truck is about 2 m).
+MAX_H_CG = 5.0
 
 
 # ----------------------------------------------------------------------------- small checks
@@ -149,6 +156,66 @@ class ObstacleSpec:
 
 
 @dataclass(frozen=True)
+class DriverSpec:
+    """The driver model of a study (``[driver]``, SPEC-vehicles V4): every crossing follows the
+    speed profile of its approach speed (the study's speed axis, ``Study.speeds_kmh``).
+
+    Attributes
+    ----------
+    bump_kmh : float
+        Speed over the obstacle [km/h]. A driver approaching at or below it does not brake
+        (constant speed).
+    decel_m_s2, accel_m_s2 : float
+        Braking deceleration and the acceleration back to the approach speed [m/s^2], > 0.
+    h_cg : float or None
+        Height of the centre of gravity above the road [m] for the longitudinal load transfer
+        ``Ms a h_cg`` of every vehicle; None: each vehicle's own ``h_cg`` (none: no transfer).
+    """
+
+    bump_kmh: float
+    decel_m_s2: float
+    accel_m_s2: float
+    h_cg: float | None = None
+
+    def bump_speed_kmh(self, approach_kmh: float) -> float:
+        """Speed at the obstacle [km/h] of a driver approaching at ``approach_kmh``."""
+        return min(float(self.bump_kmh), float(approach_kmh))
+
+    def profile(self, approach_kmh, obstacle_start, obstacle_length, wheelbase):
+        """The :class:`bumpsim.SpeedProfile` of one crossing: braking at ``decel_m_s2`` so as
+        to reach the bump speed when the front axle reaches ``obstacle_start`` [m], that speed
+        until the rear axle has left the obstacle (``obstacle_length`` [m], ``wheelbase`` [m]),
+        then accelerating back to ``approach_kmh``."""
+        from ..speedprofile import SpeedProfile
+        return SpeedProfile.driver(approach_kmh, self.bump_speed_kmh(approach_kmh),
+                                   self.decel_m_s2, self.accel_m_s2, obstacle_start,
+                                   obstacle_length, wheelbase)
+
+    def braking_distance(self, approach_kmh) -> float:
+        """Distance [m] from the braking point to the obstacle start at ``approach_kmh``."""
+        va, vb = float(approach_kmh) / 3.6, self.bump_speed_kmh(approach_kmh) / 3.6
+        return (va * va - vb * vb) / (2.0 * self.decel_m_s2)
+
+    def travel_time(self, approach_kmh, distance, extent) -> float:
+        """Duration [s] of a run of ``distance`` [m] of the front axle that holds the whole
+        profile at ``approach_kmh`` (``extent`` [m]: obstacle length plus wheelbase, run at
+        the bump speed): ``distance / va`` plus what braking, the slow stretch and
+        accelerating add. An upper bound when the run ends before the driver is back to speed."""
+        va, vb = float(approach_kmh) / 3.6, self.bump_speed_kmh(approach_kmh) / 3.6
+        if vb >= va:
+            return distance / va
+        d_b = (va * va - vb * vb) / (2.0 * self.decel_m_s2)
+        d_a = (va * va - vb * vb) / (2.0 * self.accel_m_s2)
+        # a ramp of length d run at the mean speed (va + vb) / 2 instead of va
+        ramps = (d_b + d_a) * (2.0 / (va + vb) - 1.0 / va)
+        return distance / va + ramps + extent * (1.0 / vb - 1.0 / va)
+
+    def to_dict(self) -> dict:
+        return {"bump_kmh": self.bump_kmh, "decel_m_s2": self.decel_m_s2,
+                "accel_m_s2": self.accel_m_s2, "h_cg": self.h_cg}
+
+
+@dataclass(frozen=True)
 class Study:
     """A validated, normalised study. Build it with :func:`load_study` or :func:`study_from_dict`.
 
@@ -183,6 +250,9 @@ class Study:
         Tyre contact model, a key of :data:`bumpsim.enveloping.CONTACT_MODELS` (default point).
     comfort : bool
         Add the ISO 2631-1 comfort columns to the rows (about 25 ms more per crossing).
+    driver : DriverSpec or None
+        The driver model (``[driver]``): ``speeds_kmh`` are then the approach speeds and every
+        crossing follows its driver speed profile; None: constant speeds.
     """
 
     name: str
@@ -205,6 +275,7 @@ class Study:
     contact: str = "point"
     comfort: bool = False
     fleet: object = None
+    driver: DriverSpec | None = None
 
     # ------------------------------------------------------------------ derived
     @property
@@ -227,6 +298,17 @@ class Study:
         per = len(self.vehicles) * len(self.speeds_kmh) * len(self.obstacles)
         return per * sum(self.n_realisations(r) for r in self.roughness)
 
+    @staticmethod
+    def tyres_of(vehicle) -> int:
+        """Rows of one crossing of ``vehicle``: one per tyre (half car 2, full car 4)."""
+        return len(vehicle.system().tyres)
+
+    @property
+    def n_rows(self) -> int:
+        """Rows of the whole grid study: one per crossing and tyre (a full car gives four)."""
+        per_vehicle = self.n_crossings // max(len(self.vehicles), 1)
+        return per_vehicle * sum(self.tyres_of(v) for v in self.vehicles)
+
     def normalised(self) -> dict:
         """The study as plain JSON data (vehicle parameters resolved), the basis of the hash."""
         data = {
@@ -244,6 +326,8 @@ class Study:
         }
         if self.fleet is not None:   # absent otherwise: the hash of a grid study is unchanged
             data["fleet"] = self.fleet.to_dict()
+        if self.driver is not None:  # likewise
+            data["driver"] = self.driver.to_dict()
         return data
 
     @property
@@ -302,8 +386,7 @@ def load_study(path, *, covered_length=None) -> Study:
         raise InputError(f"{path}: {exc}") from None
 
 
-def _speeds(value):
-    key = "speeds_kmh"
+def _speeds(value, key="speeds_kmh"):
     if isinstance(value, dict):
         _table(key, value, {"start", "stop", "step"})
         for k in ("start", "stop", "step"):
@@ -360,8 +443,9 @@ def _roughness(value):
 
 def _vehicles(value, base_dir):
     from ..io import load_vehicle
-    if isinstance(value, (list, tuple)) and value and all(isinstance(v, Vehicle) for v in value):
-        names = list(value)   # Vehicle objects given by a library caller
+    if isinstance(value, (list, tuple)) and value and all(
+            isinstance(v, Vehicle) or callable(getattr(v, "tyre_roads", None)) for v in value):
+        names = list(value)   # vehicle objects (half or full cars) given by a library caller
     else:
         names = _string_list("vehicles", value)
     out = []
@@ -445,6 +529,57 @@ def _obstacles(value, default_at):
     return tuple(out)
 
 
+def _driver(value, vehicles, speeds, obstacles):
+    """The ``[driver]`` table -> ``(DriverSpec, vehicles)`` (with the table's ``h_cg``, if
+    given, set on every vehicle), after checking that every braking manoeuvre lies on the road."""
+    import dataclasses
+    key = "driver"
+    _table(key, value, _DRIVER_KEYS)
+    for k in ("bump_kmh", "decel_m_s2", "accel_m_s2"):
+        if k not in value:
+            raise _err(f"{key}.{k}", "missing (a driver needs approach_kmh, bump_kmh, "
+                                     "decel_m_s2 and accel_m_s2)")
+    bump = _number(f"{key}.bump_kmh", value["bump_kmh"], "km/h")
+    if not MIN_SPEED_KMH <= bump <= MAX_SPEED_KMH:
+        raise _err(f"{key}.bump_kmh", f"{bump:g} km/h is outside {MIN_SPEED_KMH:g}.."
+                                      f"{MAX_SPEED_KMH:g} km/h")
+    rates = {}
+    for k in ("decel_m_s2", "accel_m_s2"):
+        v = _number(f"{key}.{k}", value[k], "m/s^2")
+        if v > MAX_DRIVER_ACCEL:
+            raise _err(f"{key}.{k}", f"must be in 0..{MAX_DRIVER_ACCEL:g} m/s^2 (about 1 g, "
+                                     f"the adhesion limit), got {v:g}")
+        rates[k] = v
+    h_cg = None
+    if "h_cg" in value:
+        h_cg = _number(f"{key}.h_cg", value["h_cg"], "m", allow_zero=True)
+        if h_cg > MAX_H_CG:
+            raise _err(f"{key}.h_cg", f"must be in 0..{MAX_H_CG:g} m (height of the centre "
+                                      f"of gravity above the road), got {h_cg:g}")
+        vehicles = tuple(v.replace(h_cg=h_cg) if hasattr(v, "replace")
+                         else dataclasses.replace(v, h_cg=h_cg) for v in vehicles)
+    driver = DriverSpec(bump, rates["decel_m_s2"], rates["accel_m_s2"], h_cg)
+    # the braking must start on the road, after the run's start (the rear axle on the first
+    # sample: the front axle at the wheelbase); the fastest approach brakes longest
+    fastest = max(speeds)
+    d_brake = driver.braking_distance(fastest)
+    for i, ob in enumerate(obstacles):
+        x_b = min(o.start for o in ob.build())
+        for v in vehicles:
+            room = x_b - v.wheelbase
+            if d_brake > room:
+                need = (fastest ** 2 - driver.bump_speed_kmh(fastest) ** 2) / 3.6 ** 2 / (
+                    2.0 * room) if room > 0 else math.inf
+                raise _err(f"{key}.decel_m_s2",
+                           f"braking from {fastest:g} to {driver.bump_speed_kmh(fastest):g} "
+                           f"km/h at {driver.decel_m_s2:g} m/s^2 takes {d_brake:.3g} m, but "
+                           f"obstacles[{i}] starts {room:.3g} m after the {v.name}'s run "
+                           f"starts: use decel_m_s2 >= {need:.3g} m/s^2 (at most "
+                           f"{MAX_DRIVER_ACCEL:g}) or move the obstacle further along the "
+                           f"road (its 'at', or road.obstacle_at)")
+    return driver, vehicles
+
+
 def study_from_dict(data: dict, *, base_dir=None, default_name="study") -> Study:
     """Validate a study given as a mapping (the parsed TOML) and return the :class:`Study`.
 
@@ -478,7 +613,20 @@ def study_from_dict(data: dict, *, base_dir=None, default_name="study") -> Study
                 raise _err(k, "not used in a fleet study ([[fleet]] gives the vehicles, their "
                               "speed distributions and [monte_carlo] the crossings)")
         fleet = fleet_from_dict(data, base_dir)
+    if "driver" in data:
+        if fleet is not None:
+            raise _err("driver", "not used in a fleet study (its [[fleet]] speed "
+                                 "distributions give the speeds)")
+        if "speeds_kmh" in data:
+            raise _err("speeds_kmh", "not used with [driver]: driver.approach_kmh gives the "
+                                     "study's speeds (the approach speeds)")
+        if not isinstance(data["driver"], dict) or "approach_kmh" not in data["driver"]:
+            _table("driver", data["driver"], _DRIVER_KEYS)
+            raise _err("driver.approach_kmh", "missing (the approach speeds [km/h], a list or "
+                                              "a table {start, stop, step})")
     for k in ("vehicles", "speeds_kmh"):
+        if k == "speeds_kmh" and "driver" in data:
+            continue
         if k not in data and fleet is None:
             raise _err(k, "missing (required)")
     name = data.get("name", default_name)
@@ -524,7 +672,10 @@ def study_from_dict(data: dict, *, base_dir=None, default_name="study") -> Study
 
     if fleet is None:
         vehicles = _vehicles(data["vehicles"], base_dir)
-        speeds = _speeds(data["speeds_kmh"])
+        if "driver" in data:
+            speeds = _speeds(data["driver"]["approach_kmh"], "driver.approach_kmh")
+        else:
+            speeds = _speeds(data["speeds_kmh"])
     else:
         vehicles, speeds = fleet.vehicles, ()
     roughness = _roughness(data.get("roughness", ["very-good-principal"]))
@@ -548,6 +699,15 @@ def study_from_dict(data: dict, *, base_dir=None, default_name="study") -> Study
     contact = data.get("contact", "point")
     if not isinstance(contact, str) or contact not in CONTACT_MODELS:
         raise _err("contact", f"must be one of {', '.join(CONTACT_MODELS)}, got {contact!r}")
+    driver = None
+    if "driver" in data:
+        driver, vehicles = _driver(data["driver"], vehicles, speeds, obstacles)
+    if contact != "point":
+        for i, v in enumerate(vehicles):
+            if callable(getattr(v, "tyre_roads", None)):
+                raise _err("contact", f"{contact!r} is available for the half car only; "
+                                      f"vehicles[{i}] ({v.name}) is a full car with point "
+                                      f"tyres (use contact = \"point\")")
     comfort = data.get("comfort", False)
     if not isinstance(comfort, bool):
         raise _err("comfort", f"must be true or false, got {comfort!r}")
@@ -577,7 +737,7 @@ def study_from_dict(data: dict, *, base_dir=None, default_name="study") -> Study
                  synthesis={"method": method, "fade_in": fade_in},
                  deficit={"segment_length": seg, "covered_length": covered,
                           "thresholds": (t1, t2)}, contact=contact, comfort=comfort,
-                 fleet=fleet)
+                 fleet=fleet, driver=driver)
 
 
 def study_version() -> str:
