@@ -225,3 +225,14 @@ def test_driver_study_outputs(tmp_path):
     assert "approach speed [km/h] | speed at the bump [km/h]" in md
     assert "| passenger-car | 55 | 20 | A | paper | 2 |" in md
     assert write_outputs(tmp_path, s, plots=False)["n_rows"] == 24
+
+
+def test_example_driver_study_is_valid():
+    from pathlib import Path
+
+    from bumpsim.studies import load_study
+    path = Path(__file__).resolve().parents[1] / "examples" / "studies" / "driver_braking.toml"
+    s = load_study(path)
+    assert s.driver.bump_kmh == 20.0 and s.speeds_kmh == (30.0, 40.0, 50.0, 60.0)
+    # 2 vehicles x 4 approach speeds x 2 roughness x 20 roads; 2 + 4 rows per crossing
+    assert (s.n_crossings, s.n_rows) == (320, 160 * 2 + 160 * 4)
