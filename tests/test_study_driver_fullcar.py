@@ -187,3 +187,25 @@ def test_full_car_study_cli_end_to_end_and_resume(tmp_path, capsys):
     assert main(["report", str(out), "--out", str(tmp_path / "report.html")]) == 0
     html = (tmp_path / "report.html").read_text()
     assert "passenger-car-full" in html and ">nan<" not in html
+
+
+def test_fleet_study_with_a_full_car(tmp_path):
+    data = {"name": "fleet-full", "roughness": ["A"], "seed": 3,
+            "road": {"length": 30.0, "obstacle_at": 12.0},
+            "fleet": [{"vehicle": "passenger-car-full", "share": 0.5,
+                       "speed": {"distribution": "p85", "v85_kmh": 30.0, "std_kmh": 4.0}},
+                      {"vehicle": "passenger-car", "share": 0.5,
+                       "speed": {"distribution": "p85", "v85_kmh": 30.0, "std_kmh": 4.0}}],
+            "monte_carlo": {"batch_crossings": 8, "crossings": 16}}
+    res = run_study(study_from_dict(data), tmp_path, workers=1, plots=False)
+    assert res.complete
+    rows = pd.read_csv(tmp_path / "rows.csv")
+    per = rows.groupby("crossing").agg(vehicle=("vehicle", "first"), n=("axle", "size"),
+                                       axles=("axle", tuple))
+    assert set(per[per.vehicle == "passenger-car-full"].axles) == {("fl", "fr", "rl", "rr")}
+    assert set(per[per.vehicle == "passenger-car"].n) == {2}
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["n_crossings"] == 16 and summary["n_rows"] == len(rows)
+    # the full car rides two independent tracks: its left and right wheels differ
+    full = rows[rows.vehicle == "passenger-car-full"]
+    assert (full[full.axle == "fl"].dlc.to_numpy() != full[full.axle == "fr"].dlc.to_numpy()).all()

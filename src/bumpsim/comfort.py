@@ -44,6 +44,7 @@ __all__ = [
     "rms", "vdv", "running_rms", "mtvv", "crest_factor",
     "COMFORT_RANGES", "comfort_label", "comfort_labels", "comfort_metrics",
     "resample_uniform", "body_point_accelerations", "body_comfort", "seat_comfort",
+    "point_comfort", "vehicle_comfort",
 ]
 
 SQRT2 = math.sqrt(2.0)
@@ -467,6 +468,17 @@ def resample_uniform(time, values, fs):
     return tu, np.column_stack([np.interp(tu, t, v[:, j]) for j in range(v.shape[1])])
 
 
+def _default_rate(t) -> float:
+    """The reciprocal of the median positive time step of ``t`` [Hz]."""
+    if t.size < 2:
+        raise InputError("need at least 2 samples")
+    dt = np.diff(t)
+    dt = dt[dt > 0]
+    if dt.size == 0:
+        raise InputError("time must increase")
+    return 1.0 / float(np.median(dt))
+
+
 def body_point_accelerations(time, heave_acc, pitch_acc, A, B) -> dict:
     """Vertical accelerations of the rigid body at the CG and above each axle.
 
@@ -517,21 +529,87 @@ def body_comfort(time, heave_acc, pitch_acc, A, B, *, fs=None, kind="Wk", tau=1.
         ``{"cg": {...}, "front": {...}, "rear": {...}}``, each the dict of :func:`comfort_metrics`.
     """
     pts = body_point_accelerations(time, heave_acc, pitch_acc, A, B)
-    t = pts["time_s"]
-    if t.size < 2:
-        raise InputError("need at least 2 samples")
+    return point_comfort(pts["time_s"], {k: pts[k] for k in ("cg", "front", "rear")}, fs=fs,
+                         kind=kind, tau=tau, mtvv_method=mtvv_method, min_rate=min_rate)
+
+
+def point_comfort(time, accelerations, *, fs=None, kind="Wk", tau=1.0, mtvv_method="linear",
+                  min_rate=4000.0) -> dict:
+    """:func:`comfort_metrics` of several acceleration records on one time grid.
+
+    Parameters
+    ----------
+    time : array_like, shape (n,)
+        Instants [s], non-decreasing; an irregular grid (output instants plus switch instants)
+        is resampled linearly onto a uniform one at ``fs``.
+    accelerations : dict
+        ``{name: array of shape (n,)}``, vertical accelerations [m/s^2].
+    fs : float, optional
+        Uniform rate [Hz] of the evaluation; default the reciprocal of the median time step.
+    kind, tau, mtvv_method, min_rate
+        As :func:`comfort_metrics`.
+
+    Returns
+    -------
+    dict
+        ``{name: comfort_metrics dict}``, in the order of ``accelerations``.
+    """
+    t = np.asarray(time, dtype=float)
+    names = list(accelerations)
+    cols = [np.asarray(accelerations[k], dtype=float) for k in names]
+    if t.ndim != 1 or not names or any(c.shape != t.shape for c in cols):
+        raise InputError("time and every acceleration must be 1-D arrays of equal length")
     if fs is None:
-        dt = np.diff(t)
-        dt = dt[dt > 0]
-        if dt.size == 0:
-            raise InputError("time must increase")
-        fs = 1.0 / float(np.median(dt))
-    out = {}
-    stacked = np.column_stack([pts["cg"], pts["front"], pts["rear"]])
-    _, uni = resample_uniform(t, stacked, fs)
-    for j, where in enumerate(("cg", "front", "rear")):
-        out[where] = comfort_metrics(uni[:, j], fs, kind, tau=tau, mtvv_method=mtvv_method,
-                                     min_rate=min_rate)
+        fs = _default_rate(t)
+    _, uni = resample_uniform(t, np.column_stack(cols), fs)
+    return {k: comfort_metrics(uni[:, j], fs, kind, tau=tau, mtvv_method=mtvv_method,
+                               min_rate=min_rate) for j, k in enumerate(names)}
+
+
+def vehicle_comfort(system, time, qddot, *, seat=(0.0, 0.0), fs=None, kind="Wk", tau=1.0,
+                    mtvv_method="linear", min_rate=4000.0) -> dict:
+    """ISO 2631-1 comfort of any vehicle's body: at the CG, above each tyre and at the seat.
+
+    Every point is a point of the rigid body, its vertical acceleration ``z'' + x theta'' +
+    y phi''`` (small angles; :meth:`bumpsim.system.MechanicalSystem.body_point`) from the
+    system's own coordinates: heave (``heave`` or ``body``), and pitch and roll where the
+    system has them. So the quarter, half and full car need no case of their own: a half car
+    has no roll, a quarter car neither pitch nor roll.
+
+    Parameters
+    ----------
+    system : bumpsim.system.MechanicalSystem
+        The vehicle as integrated (``vehicle.system()``).
+    time : array_like, shape (n,)
+        Instants [s] (see :func:`point_comfort`).
+    qddot : array_like, shape (n, n_dof)
+        Accelerations of the coordinates [m/s^2, rad/s^2].
+    seat : (float, float)
+        Seat position from the CG [m]: ``seat_x`` ahead, ``seat_y`` to the left.
+    fs, kind, tau, mtvv_method, min_rate
+        As :func:`point_comfort`.
+
+    Returns
+    -------
+    dict
+        ``"cg"``, one key per tyre (its name: ``front``, ``rear``; ``fl`` ... ``rr``;
+        ``wheel``), and ``"seat"``, each the dict of :func:`comfort_metrics`; the seat's also
+        holds ``seat_x_m`` and ``seat_y_m``.
+    """
+    a = np.asarray(qddot, dtype=float)
+    if a.ndim != 2 or a.shape[1] != system.n_dof:
+        raise InputError(f"qddot must have shape (n, {system.n_dof}), got {a.shape}")
+    x, y = (float(v) for v in seat)
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise InputError(f"seat position must be finite [m], got {seat!r}")
+    try:
+        rows = {"cg": system.body_point(), **system.tyre_body_points(),
+                "seat": system.body_point(x, y)}
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    out = point_comfort(time, {k: a @ r for k, r in rows.items()}, fs=fs, kind=kind, tau=tau,
+                        mtvv_method=mtvv_method, min_rate=min_rate)
+    out["seat"].update(seat_x_m=x, seat_y_m=y)
     return out
 
 
@@ -568,16 +646,8 @@ def seat_comfort(time, heave_acc, pitch_acc, roll_acc, seat_x, seat_y, *, fs=Non
     x, y = float(seat_x), float(seat_y)
     if not (math.isfinite(x) and math.isfinite(y)):
         raise InputError(f"seat position must be finite [m], got {seat_x!r}, {seat_y!r}")
-    if t.size < 2:
-        raise InputError("need at least 2 samples")
-    if fs is None:
-        dt = np.diff(t)
-        dt = dt[dt > 0]
-        if dt.size == 0:
-            raise InputError("time must increase")
-        fs = 1.0 / float(np.median(dt))
     acc = parts[0] + x * parts[1] + y * parts[2]
-    _, uni = resample_uniform(t, acc, fs)
-    out = comfort_metrics(uni, fs, kind, tau=tau, mtvv_method=mtvv_method, min_rate=min_rate)
+    out = point_comfort(t, {"seat": acc}, fs=fs, kind=kind, tau=tau, mtvv_method=mtvv_method,
+                        min_rate=min_rate)["seat"]
     out.update(seat_x_m=x, seat_y_m=y)
     return out

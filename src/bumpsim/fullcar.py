@@ -359,7 +359,7 @@ class FullCar:
         return MechanicalSystem(mass=self.mass_matrix(), stiffness=self.stiffness_matrix(none),
                                 damping=self.damping_matrix(none), tyres=self.tyres(),
                                 elements=self.elements(), coordinates=COORDINATES,
-                                load_transfer=b)
+                                load_transfer=b, cg_offset=self.A)
 
     def tyre_roads(self, profile, contact="point", tyre=None, lateral_offset=0.0) -> tuple:
         """The road under each tyre (``fl, fr, rl, rr``) of this car running with its centre

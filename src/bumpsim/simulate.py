@@ -599,25 +599,34 @@ class CrossingResult:
         return pd.DataFrame({name: f(d) for name, f in cols}, columns=[c for c, _ in cols])
 
     # ------------------------------------------------------------------ comfort and road load
-    def comfort(self, *, kind="Wk", fs=None) -> dict:
-        """ISO 2631-1 ride comfort of the body at the CG and above each axle.
+    def comfort(self, *, kind="Wk", fs=None, seat=None) -> dict:
+        """ISO 2631-1 ride comfort of the body at the CG, above each tyre and at the seat.
 
         Frequency-weighted (``kind``, default Wk) r.m.s. acceleration [m/s^2], VDV [m/s^1.75],
         MTVV [m/s^2], crest factor [-] and the comfort label, from the full-resolution body
-        accelerations (:func:`bumpsim.comfort.body_comfort`; heave and pitch are the system's
-        first two coordinates, ``A`` and ``B`` the vehicle's).
+        accelerations of the system's own coordinates (:func:`bumpsim.comfort.vehicle_comfort`:
+        heave, pitch and roll where the vehicle has them), for any vehicle.
+
+        Parameters
+        ----------
+        kind : str
+            Frequency weighting (:data:`bumpsim.comfort.WEIGHTINGS`).
+        fs : float, optional
+            Uniform evaluation rate [Hz]; default the reciprocal of the median step.
+        seat : (float, float), optional
+            Seat position from the CG [m], ahead and to the left; default the vehicle's
+            ``seat_x``, ``seat_y`` (full car), else the CG.
+
+        Returns
+        -------
+        dict
+            ``"cg"``, one key per tyre (``front``, ``rear``; ``fl`` ... ``rr``), ``"seat"``.
         """
-        from .comfort import body_comfort, seat_comfort
-        out = body_comfort(self.t, self.qddot[:, 0], self.qddot[:, 1], self.vehicle.A,
-                           self.vehicle.B, fs=fs, kind=kind)
-        seat = getattr(self.vehicle, "seat_x", None), getattr(self.vehicle, "seat_y", None)
-        if "roll" in self.system.coordinates and None not in seat:
-            # the driver's seat of a full car, roll included (SPEC-vehicles V5)
-            a = self.qddot
-            j = [self.system.coordinates.index(c) for c in ("heave", "pitch", "roll")]
-            out["seat"] = seat_comfort(self.t, a[:, j[0]], a[:, j[1]], a[:, j[2]], *seat,
-                                       fs=fs, kind=kind)
-        return out
+        from .comfort import vehicle_comfort
+        if seat is None:
+            seat = (getattr(self.vehicle, "seat_x", None) or 0.0,
+                    getattr(self.vehicle, "seat_y", None) or 0.0)
+        return vehicle_comfort(self.system, self.t, self.qddot, seat=seat, fs=fs, kind=kind)
 
     def road_load(self) -> dict:
         """Road-load metrics per tyre (:func:`bumpsim.roadload.road_load_metrics`): dynamic load

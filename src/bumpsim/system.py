@@ -138,6 +138,11 @@ class MechanicalSystem:
         Generalised force per unit longitudinal acceleration [N s^2/m, N s^2]: the pitch moment
         ``Ms * h_cg * a`` of SPEC-vehicles V4 is ``load_transfer[pitch] = Ms * h_cg``. Zeros
         when the vehicle has no ``h_cg``.
+    cg_offset : float
+        Distance of the body's centre of gravity behind the front axle [m] (``A`` of the half
+        and full car; 0 for a quarter car, whose body is above its wheel). The body point above
+        a tyre is ``cg_offset - offset`` ahead of the CG and ``lateral`` to its left
+        (:meth:`body_point`).
     wheelbase : float
         ``L`` [m], the largest tyre offset.
     """
@@ -149,6 +154,7 @@ class MechanicalSystem:
     elements: tuple = ()
     coordinates: tuple = ()
     load_transfer: np.ndarray = field(default=None)
+    cg_offset: float = 0.0
 
     def __post_init__(self):
         n = np.asarray(self.mass).shape[0]
@@ -172,6 +178,38 @@ class MechanicalSystem:
     @property
     def wheelbase(self) -> float:
         return max((t.offset for t in self.tyres), default=0.0)
+
+    #: Names of the body's rigid-body coordinates: vertical at the CG (up), pitch (nose up),
+    #: roll (left side up), SPEC 2 and SPEC-vehicles V1.
+    HEAVE_NAMES = ("heave", "body")
+
+    def body_point(self, x=0.0, y=0.0) -> np.ndarray:
+        """Row ``r`` (shape (n_dof,)) of the vertical displacement of the body point ``x`` [m]
+        ahead of the CG and ``y`` [m] to its left: ``r . q = z + x theta + y phi`` (small
+        angles; a coordinate the system does not have, e.g. roll of a half car, contributes
+        nothing). Applied to ``q''`` it gives the point's vertical acceleration.
+
+        Raises
+        ------
+        ValueError
+            When the system has no body heave coordinate (``heave`` or ``body``).
+        """
+        names = list(self.coordinates)
+        r = np.zeros(self.n_dof)
+        heave = next((names.index(h) for h in self.HEAVE_NAMES if h in names), None)
+        if heave is None:
+            raise ValueError(f"the system has no body heave coordinate (one of "
+                             f"{', '.join(self.HEAVE_NAMES)}), got {tuple(names)}")
+        r[heave] = 1.0
+        for name, arm in (("pitch", x), ("roll", y)):
+            if name in names:
+                r[names.index(name)] += float(arm)
+        return r
+
+    def tyre_body_points(self) -> dict:
+        """``{tyre name: body_point row}``: the body point above each tyre."""
+        return {t.name: self.body_point(self.cg_offset - t.offset, t.lateral)
+                for t in self.tyres}
 
     def tyre_stiffness_matrix(self, contact) -> np.ndarray:
         """``K`` plus ``Kt`` of every tyre in contact (``contact`` one bool per tyre)."""

@@ -211,7 +211,7 @@ class Vehicle:
             damping=self._spring_matrix(self.Cs1, self.Cs2, 0.0, 0.0), tyres=tyres,
             elements=self.elements(), coordinates=("heave", "pitch", "wheel_front",
                                                    "wheel_rear"),
-            load_transfer=b)
+            load_transfer=b, cg_offset=self.A)
 
     def elements(self) -> tuple:
         """The switching suspension elements (bump and rebound stops, asymmetric dampers) of

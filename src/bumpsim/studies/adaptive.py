@@ -27,7 +27,7 @@ from ..errors import InputError
 from ..io.files import atomic_path, write_json
 from . import run as _run
 from .crossing import crossing_rows
-from .spec import FLAT_ROUGHNESS, Study
+from .spec import Study
 from .traffic import MAX_SCENARIO_CROSSINGS, batch_draws, batch_size, max_batches
 from .traffic_aggregate import (CRITERIA, band_table, strata_table, traffic_markdown,
                                 traffic_table, write_csv_with_units)
@@ -85,15 +85,10 @@ def crossing_number(study: Study, scenario: int, batch: int, k: int) -> int:
     return scenario * MAX_SCENARIO_CROSSINGS + batch * batch_size(study.fleet) + k
 
 
-def _road(study, rough, seed, io):
-    from ..road import add_obstacles, roughness_profile
-    if rough == FLAT_ROUGHNESS:
-        road = roughness_profile(FLAT_ROUGHNESS, seed, study.road_length, study.road_dx)
-    else:
-        road = roughness_profile(rough, seed, study.road_length, study.road_dx,
-                                 **study.synthesis)
-    obstacles = study.obstacles[io].build()
-    return add_obstacles(road, obstacles), min(o.start for o in obstacles)
+def _road(study, rough, seed, io, two_track=False):
+    """The road of one sampled crossing (:func:`.run.road_of_seed`: two tracks for a full
+    car)."""
+    return _run.road_of_seed(study, rough, seed, io, two_track=two_track)
 
 
 def run_traffic_chunk(study: Study, chunk: TrafficChunk) -> dict:
@@ -107,7 +102,7 @@ def run_traffic_chunk(study: Study, chunk: TrafficChunk) -> dict:
     records = []
     for k, d in enumerate(draws, start=chunk.k0):
         vehicle = fleet.classes[d.iv].vehicle
-        road, x_b = _road(study, rough, d.road_seed, io)
+        road, x_b = _road(study, rough, d.road_seed, io, _run.two_track_vehicle(vehicle))
         rows, _ = crossing_rows(vehicle, road, d.speed_kmh / 3.6, dt=study.dt,
                                 obstacle_start=x_b, contact=study.contact,
                                 comfort=study.comfort, **study.deficit)
@@ -383,10 +378,14 @@ def write_fleet_outputs(out, study: Study, status, *, plots=True) -> dict:
         keep |= ((rows["roughness"] == st["roughness"]) & (rows["obstacle"] == st["obstacle"])
                  & (rows["batch"] < st["batches"]))
     rows = rows[keep].reset_index(drop=True)
-    n_expected = 2 * sum(st["crossings"] for st in status)
-    if len(rows) != n_expected:
-        raise InputError(f"{out}: the chunk files hold {len(rows)} rows of the finished "
-                         f"batches, expected {n_expected}; use a new --out folder")
+    # one row per tyre: two per half car, four per full car
+    tyres = {c.vehicle.name: study.tyres_of(c.vehicle) for c in study.fleet.classes}
+    per = rows.groupby("crossing")["vehicle"].first().map(tyres)
+    n_crossings = sum(st["crossings"] for st in status)
+    if len(per) != n_crossings or len(rows) != int(per.sum()):
+        raise InputError(f"{out}: the chunk files hold {len(rows)} rows of {len(per)} "
+                         f"crossings of the finished batches, expected {n_crossings} "
+                         f"crossings; use a new --out folder")
     fleet = study.fleet
     with atomic_path(out / "rows.csv") as tmp:
         # sampled speeds with every digit (shortest round-trip form): a crossing is rebuilt
@@ -416,7 +415,7 @@ def write_fleet_outputs(out, study: Study, status, *, plots=True) -> dict:
     if plots:
         from ..output.traffic import write_band_figures
         files += write_band_figures(bands, out)
-    summary = {"study_hash": study.hash, "n_crossings": int(n_expected // 2),
+    summary = {"study_hash": study.hash, "n_crossings": int(n_crossings),
                "n_rows": len(rows), "complete": True, "files": files,
                "scenarios": [{k: st[k] for k in ("roughness", "obstacle", "batches",
                                                  "crossings", "reason", "widest_halfwidth",

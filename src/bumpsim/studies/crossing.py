@@ -35,12 +35,16 @@ ROW_METRICS = {
 
 #: Comfort columns of a study row (``comfort = true`` in the study file), ISO 2631-1 Wk.
 COMFORT_METRICS = {
-    "a_w_m_s2": "weighted r.m.s. vertical acceleration of the body above the axle [m/s^2]",
-    "vdv_m_s1_75": "vibration dose value above the axle [m/s^1.75]",
-    "mtvv_m_s2": "maximum transient vibration value above the axle (1 s) [m/s^2]",
-    "comfort_label": "ISO 2631-1 Annex C label of a_w above the axle",
+    "a_w_m_s2": "weighted r.m.s. vertical acceleration of the body above the tyre (the axle of "
+                "a half car, the wheel of a full car) [m/s^2]",
+    "vdv_m_s1_75": "vibration dose value above the tyre [m/s^1.75]",
+    "mtvv_m_s2": "maximum transient vibration value above the tyre (1 s) [m/s^2]",
+    "comfort_label": "ISO 2631-1 Annex C label of a_w above the tyre",
     "a_w_cg_m_s2": "weighted r.m.s. acceleration at the centre of gravity [m/s^2]",
     "vdv_cg_m_s1_75": "vibration dose value at the centre of gravity [m/s^1.75]",
+    "a_w_seat_m_s2": "weighted r.m.s. acceleration at the seat (seat_x, seat_y from the CG, "
+                     "heave, pitch and roll; the CG when the vehicle gives no seat) [m/s^2]",
+    "vdv_seat_m_s1_75": "vibration dose value at the seat [m/s^1.75]",
 }
 
 
@@ -93,7 +97,9 @@ def crossing_rows(vehicle, profile, speed, *, dt, obstacle_start, segment_length
             at = c[row["axle"]]
             row.update(a_w_m_s2=at["a_w_m_s2"], vdv_m_s1_75=at["vdv_m_s1_75"],
                        mtvv_m_s2=at["mtvv_m_s2"], comfort_label=at["comfort_label"],
-                       a_w_cg_m_s2=c["cg"]["a_w_m_s2"], vdv_cg_m_s1_75=c["cg"]["vdv_m_s1_75"])
+                       a_w_cg_m_s2=c["cg"]["a_w_m_s2"], vdv_cg_m_s1_75=c["cg"]["vdv_m_s1_75"],
+                       a_w_seat_m_s2=c["seat"]["a_w_m_s2"],
+                       vdv_seat_m_s1_75=c["seat"]["vdv_m_s1_75"])
     ts = result.timeseries if keep_timeseries else None
     return rows, ts
 

@@ -113,22 +113,29 @@ def study_road(study: Study, roughness: str, realisation: int, obstacle_index: i
     (:func:`bumpsim.road.synthesize_two_track` with the same seed, as ``bumpsim profile
     --two-track``), so its left track is the one-track road of the single-line vehicles.
     """
+    seed = study.road_seed(roughness, realisation)
+    road, x_b = road_of_seed(study, roughness, seed, obstacle_index, two_track=two_track)
+    return road, x_b, seed
+
+
+def road_of_seed(study: Study, roughness: str, seed: int, obstacle_index: int, *,
+                 two_track=False):
+    """The road of :func:`study_road` from its seed -> (Profile or TwoTrackProfile, x_b [m])."""
     from ..road import add_obstacles, roughness_profile, synthesize_two_track
     from ..road.profile import TwoTrackProfile
-    seed = study.road_seed(roughness, realisation)
     obstacles = study.obstacles[obstacle_index].build()
     x_b = min(o.start for o in obstacles)
     if two_track and roughness != FLAT_ROUGHNESS:
         return (synthesize_two_track(roughness, study.road_length, study.road_dx, seed,
-                                     obstacles=obstacles, **study.synthesis), x_b, seed)
+                                     obstacles=obstacles, **study.synthesis), x_b)
     if roughness == FLAT_ROUGHNESS:
         road = roughness_profile(FLAT_ROUGHNESS, seed, study.road_length, study.road_dx)
     else:
         road = roughness_profile(roughness, seed, study.road_length, study.road_dx,
                                  **study.synthesis)
     if two_track:
-        return TwoTrackProfile.from_roughness(road, None, obstacles), x_b, seed
-    return add_obstacles(road, obstacles), x_b, seed
+        return TwoTrackProfile.from_roughness(road, None, obstacles), x_b
+    return add_obstacles(road, obstacles), x_b
 
 
 def two_track_vehicle(vehicle) -> bool:
