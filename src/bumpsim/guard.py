@@ -17,6 +17,12 @@ events; plots add about 130) over a fixed 200 MB (interpreter, numba, numpy, pan
 takes about 3.5 us in ``simulate`` (2.6 us at the study step of 1 ms, road synthesis included);
 the estimate is within 30 % of the measured peak for crossings of 0.1 to 6 million steps
 (below it for the smallest, where the fixed part dominates).
+
+Other vehicles scale these half-car coefficients by the size of their arrays per step
+(:func:`size_factor`: full car 1.79, measured 1.77) and the work of their kernel per step
+(:func:`time_factor`: full car 1.93, measured 2.2); a crossing under a driver's speed profile
+takes its steps from its travel time (:func:`travel_time`, the slow stretch at the bump
+included), not from ``length / V`` (``benchmarks/bench_guard.py``).
 """
 from __future__ import annotations
 
@@ -24,9 +30,12 @@ import math
 import os
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from .errors import InputError
 
 __all__ = ["Estimate", "machine_memory", "crossing_estimate", "study_estimate",
+           "travel_time", "size_factor", "time_factor",
            "critical_speed_estimate", "profile_estimate", "check", "describe_bytes",
            "describe_seconds", "MEMORY_FRACTION", "MAX_CROSSINGS", "MAX_DISK",
            "ResourceError", "SHOW_ESTIMATE_SECONDS"]
@@ -208,6 +217,55 @@ def check(estimate: Estimate, *, force=False, memory=None) -> Estimate:
     return estimate
 
 
+#: The half car the per-step coefficients were measured on: 4 coordinates, 2 tyres.
+_REFERENCE_SIZE = (4, 2)
+
+
+def _step_bytes(n_dof, n_tyres) -> float:
+    """Bytes of the full-resolution arrays of one step: the instant, ``q, q', q''``
+    (8 bytes each per coordinate), and per tyre its force, road, slope, contact and switch
+    records."""
+    return 8.0 + 24.0 * n_dof + 26.0 * n_tyres
+
+
+def size_factor(system=None) -> float:
+    """Memory per step of a vehicle relative to the half car of the measured coefficients
+    (:data:`STEP_MEMORY`): the ratio of their full-resolution array sizes (full car, 7
+    coordinates and 4 tyres: 1.76; measured 1.6, ``benchmarks/bench_guard.py``)."""
+    if system is None:
+        return 1.0
+    return _step_bytes(system.n_dof, len(system.tyres)) / _step_bytes(*_REFERENCE_SIZE)
+
+
+def time_factor(system=None) -> float:
+    """Time per step of a vehicle relative to the half car of :data:`STEP_SECONDS`: the
+    kernel's work per step grows with the square of the coordinates (dense ``n x n`` solves
+    and products) over a fixed part per step and tyre; full car: 1.9 (measured,
+    ``benchmarks/bench_guard.py``)."""
+    if system is None:
+        return 1.0
+    n, m = system.n_dof, len(system.tyres)
+    n0, m0 = _REFERENCE_SIZE
+    return (20.0 + n * n + 4.0 * m) / (20.0 + n0 * n0 + 4.0 * m0)
+
+
+def timeseries_columns(system=None, speed_profile=False) -> float:
+    """Columns of a thinned time series: time, the axle positions, per tyre its road, force
+    and contact, the coordinates (+ speed and acceleration under a speed profile)."""
+    n, m = (system.n_dof, len(system.tyres)) if system is not None else _REFERENCE_SIZE
+    return 3.0 + 3.0 * m + n + (2.0 if speed_profile else 0.0)
+
+
+def travel_time(speed, x_start, x_end):
+    """Travel time [s] of the front axle from ``x_start`` to ``x_end`` [m] under a speed
+    profile (:meth:`bumpsim.SpeedProfile.time_at`), or None for a constant speed (a number:
+    the estimate takes ``length / speed``)."""
+    time_at = getattr(speed, "time_at", None)
+    if time_at is None:
+        return None
+    return _finite(float(time_at(x_end, x_start)))
+
+
 def crossing_steps(length, speed, dt) -> float:
     """Integration steps of a crossing of ``length`` [m] at ``speed`` [m/s] with step ``dt``
     [s] (+inf when it does not fit in a float)."""
@@ -218,7 +276,8 @@ def crossing_steps(length, speed, dt) -> float:
 
 
 def crossing_estimate(length, speed, dt, output_dt, *, plots=False, segments=0.0,
-                      samples=0.0, what="simulate", why=None) -> Estimate:
+                      samples=0.0, what="simulate", why=None, duration=None,
+                      system=None) -> Estimate:
     """Estimate of one crossing (``simulate``).
 
     Parameters
@@ -226,25 +285,38 @@ def crossing_estimate(length, speed, dt, output_dt, *, plots=False, segments=0.0
     length : float
         Distance travelled by the front axle [m].
     speed : float
-        Speed [m/s].
+        Speed [m/s] (with ``duration``, only named in the estimate).
     dt, output_dt : float
         Integration step and time-series spacing [s].
     plots : bool
         Whether the plots are drawn.
     segments : float
-        D(%) segments over both axles [-].
+        D(%) segments over all tyres [-].
     samples : float
         Road samples held (profile, synthesis) [-].
+    duration : float, optional
+        Travel time of the crossing [s]: under a driver's speed profile the steps come from it
+        (``SpeedProfile.time_at``), not from ``length / speed``. Default ``length / speed``.
+    system : bumpsim.system.MechanicalSystem, optional
+        The vehicle as integrated: memory and time per step scale with its coordinates and
+        tyres (:func:`size_factor`, :func:`time_factor`); default the half car.
     """
-    steps = crossing_steps(length, speed, dt)
-    rows = crossing_steps(length, speed, output_dt)
-    per_step = STEP_MEMORY + (PLOT_STEP_MEMORY if plots else 0.0)
-    memory = (BASE_MEMORY + per_step * steps + OUTPUT_ROW_MEMORY * rows
+    if duration is None:
+        steps = crossing_steps(length, speed, dt)
+        rows = crossing_steps(length, speed, output_dt)
+    else:
+        steps = crossing_steps(duration, 1.0, dt)
+        rows = crossing_steps(duration, 1.0, output_dt)
+    per_step = STEP_MEMORY * size_factor(system) + (PLOT_STEP_MEMORY if plots else 0.0)
+    columns = timeseries_columns(system, duration is not None) / timeseries_columns()
+    memory = (BASE_MEMORY + per_step * steps + OUTPUT_ROW_MEMORY * columns * rows
               + SEGMENT_MEMORY * segments + SAMPLE_MEMORY * samples)
-    seconds = (START_SECONDS + (STEP_SECONDS + (PLOT_STEP_SECONDS if plots else 0.0)) * steps
-               + 2e-6 * rows + 1e-5 * segments)
-    return Estimate(what, steps, 1, rows, _finite(memory), _finite(OUTPUT_ROW_DISK * rows),
-                    _finite(seconds), steps_per_crossing=steps, why=list(why or []))
+    seconds = (START_SECONDS + (STEP_SECONDS * time_factor(system)
+                                + (PLOT_STEP_SECONDS if plots else 0.0)) * steps
+               + 2e-6 * columns * rows + 1e-5 * segments)
+    return Estimate(what, steps, 1, rows, _finite(memory),
+                    _finite(OUTPUT_ROW_DISK * columns * rows), _finite(seconds),
+                    steps_per_crossing=steps, why=list(why or []))
 
 
 def profile_estimate(length, dx, what="road", tracks=1) -> Estimate:
@@ -287,34 +359,57 @@ def study_estimate(study, *, workers=1, plots=True, what=None) -> Estimate:
     """
     from .studies.run import count_chunks
     n = float(study.n_crossings)
-    per_road = len(study.vehicles) * len(study.obstacles)
     n_roads = sum(study.n_realisations(r) for r in study.roughness)
     L = study.road_length
-    wheelbase = min(v.wheelbase for v in study.vehicles)
-    travel = max(L - wheelbase, 0.0)
-    # steps of every crossing: per road and vehicle, the sum over the speeds
-    inv_speed = sum(3.6 / v for v in study.speeds_kmh)
-    steps_total = _finite(n_roads * per_road * travel * inv_speed / study.dt)
-    v_min = min(study.speeds_kmh) / 3.6
-    steps_one = crossing_steps(travel, v_min, study.dt)
-    rows_one = crossing_steps(travel, v_min, study.output_dt)
+    speeds = np.asarray(study.speeds_kmh, dtype=float)
+    driver = getattr(study, "driver", None)
+    # per vehicle and obstacle: the travel time of every speed [s] (under a driver model from
+    # its speed profile, SpeedProfile.driver: the slow stretch at the bump counts)
+    work = 0.0              # sum of steps x time factor over all crossings
+    steps_total = 0.0
+    steps_one = 0.0         # the longest crossing's steps, and its memory per step
+    mem_one = 0.0
+    for v in study.vehicles:
+        system = v.system()
+        travel = max(L - v.wheelbase, 0.0)
+        for ob in study.obstacles:
+            if driver is None:
+                times = travel * 3.6 / speeds
+            else:
+                built = ob.build()
+                extent = max(o.end for o in built) - min(o.start for o in built) + v.wheelbase
+                times = np.atleast_1d(driver.travel_time(speeds, travel, extent))
+            steps_v = _finite(n_roads * float(np.sum(times)) / study.dt)
+            steps_total += steps_v
+            work += steps_v * time_factor(system)
+            longest = crossing_steps(float(np.max(times)), 1.0, study.dt)
+            steps_one = max(steps_one, longest)
+            mem_one = max(mem_one, STEP_MEMORY * size_factor(system) * longest)
+    steps_total = _finite(steps_total)
+    t_longest = steps_one * study.dt
+    rows_one = crossing_steps(t_longest, 1.0, study.output_dt)
     n_tyres = max(study.tyres_of(v) for v in study.vehicles)
     segments = n_tyres * _study_covered_length(study) / study.deficit["segment_length"]
-    samples = L / study.road_dx
-    per_worker = (BASE_MEMORY + STEP_MEMORY * steps_one + SEGMENT_MEMORY * segments
+    samples = L / study.road_dx * (2 if any(callable(getattr(v, "tyre_roads", None))
+                                            for v in study.vehicles) else 1)
+    columns = max(timeseries_columns(v.system(), driver is not None)
+                  for v in study.vehicles) / timeseries_columns()
+    per_worker = (BASE_MEMORY + mem_one + SEGMENT_MEMORY * segments
                   + SAMPLE_MEMORY * samples
-                  + (OUTPUT_ROW_MEMORY * rows_one if study.keep_timeseries != "none" else 0))
+                  + (OUTPUT_ROW_MEMORY * columns * rows_one
+                     if study.keep_timeseries != "none" else 0))
     rows = float(study.n_rows) if study.fleet is None else 2 * n
     memory = BASE_MEMORY + min(workers, max(1, count_chunks(study))) * per_worker \
         + 600.0 * rows   # the main process reads every row for the final tables
     n_series = {"none": 0.0, "first": n / max(study.realisations, 1),
                 "all": n}[study.keep_timeseries]
-    disk = STUDY_ROW_DISK * rows + PARQUET_ROW_DISK * n_series * rows_one
-    seconds = START_SECONDS + (2e-3 * n + STUDY_STEP_SECONDS * steps_total) / max(workers, 1)
+    disk = STUDY_ROW_DISK * rows + PARQUET_ROW_DISK * columns * n_series * rows_one
+    seconds = START_SECONDS + (2e-3 * n + STUDY_STEP_SECONDS * work) / max(workers, 1)
     why = []
     if steps_one > 1e6:
+        key = "driver.approach_kmh and bump_kmh" if driver is not None else "speeds_kmh"
         why.append(f"{_count(steps_one)} steps per crossing: road.length {L:g} m at "
-                   f"{min(study.speeds_kmh):g} km/h (speeds_kmh) with dt {study.dt:g} s")
+                   f"{min(study.speeds_kmh):g} km/h ({key}) with dt {study.dt:g} s")
     if segments > 1e5:
         why.append(f"{_count(segments)} D(%) segments: deficit.covered_length / "
                    f"deficit.segment_length")

@@ -285,10 +285,12 @@ def run(args) -> int:
     from .._checks import step_advice
     covered = max((w.covered_length for w in windows), default=args.covered_length or 6.0)
     n_seg = min(covered, profile.length) / args.segment_length
+    system = vehicle.system()
     est = guard.crossing_estimate(
         profile.length - vehicle.wheelbase, slowest, args.dt, args.output_dt,
         plots=not args.no_plots, samples=len(profile) * getattr(profile, "tracks", 1),
-        segments=2 * n_seg * max(len(windows), 1),
+        segments=len(system.tyres) * n_seg * max(len(windows), 1), system=system,
+        duration=guard.travel_time(speed, profile.start + vehicle.wheelbase, profile.end),
         why=[f"{speed_label} over {profile.length:g} m with --dt {args.dt:g} s "
              f"and --output-dt {args.output_dt:g} s"]
         + ([f"--covered-length / --segment-length = {n_seg:.3g} D(%) segments per axle"]

@@ -196,19 +196,20 @@ class DriverSpec:
         va, vb = float(approach_kmh) / 3.6, self.bump_speed_kmh(approach_kmh) / 3.6
         return (va * va - vb * vb) / (2.0 * self.decel_m_s2)
 
-    def travel_time(self, approach_kmh, distance, extent) -> float:
+    def travel_time(self, approach_kmh, distance, extent):
         """Duration [s] of a run of ``distance`` [m] of the front axle that holds the whole
-        profile at ``approach_kmh`` (``extent`` [m]: obstacle length plus wheelbase, run at
-        the bump speed): ``distance / va`` plus what braking, the slow stretch and
-        accelerating add. An upper bound when the run ends before the driver is back to speed."""
-        va, vb = float(approach_kmh) / 3.6, self.bump_speed_kmh(approach_kmh) / 3.6
-        if vb >= va:
-            return distance / va
-        d_b = (va * va - vb * vb) / (2.0 * self.decel_m_s2)
-        d_a = (va * va - vb * vb) / (2.0 * self.accel_m_s2)
-        # a ramp of length d run at the mean speed (va + vb) / 2 instead of va
-        ramps = (d_b + d_a) * (2.0 / (va + vb) - 1.0 / va)
-        return distance / va + ramps + extent * (1.0 / vb - 1.0 / va)
+        profile at ``approach_kmh`` [km/h] (a number or an array; ``extent`` [m]: obstacle
+        length plus wheelbase, run at the bump speed): ``distance / va`` plus what braking,
+        the slow stretch and accelerating add (a constant-acceleration ramp is run at the mean
+        of its end speeds). An upper bound when the run ends before the driver is back to
+        speed."""
+        va = np.asarray(approach_kmh, dtype=float) / 3.6
+        vb = np.minimum(float(self.bump_kmh) / 3.6, va)
+        d2 = va * va - vb * vb
+        ramps = (d2 / (2.0 * self.decel_m_s2) + d2 / (2.0 * self.accel_m_s2)) * (
+            2.0 / (va + vb) - 1.0 / va)
+        out = distance / va + ramps + extent * (1.0 / vb - 1.0 / va)
+        return float(out) if out.ndim == 0 else out
 
     def to_dict(self) -> dict:
         return {"bump_kmh": self.bump_kmh, "decel_m_s2": self.decel_m_s2,
