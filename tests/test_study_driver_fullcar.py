@@ -209,3 +209,16 @@ def test_fleet_study_with_a_full_car(tmp_path):
     # the full car rides two independent tracks: its left and right wheels differ
     full = rows[rows.vehicle == "passenger-car-full"]
     assert (full[full.axle == "fl"].dlc.to_numpy() != full[full.axle == "fr"].dlc.to_numpy()).all()
+
+
+@pytest.mark.parametrize("axle", ["any", "rear"])
+def test_critical_speed_of_full_car_of_half_on_identical_tracks(axle):
+    from bumpsim.studies import critical_speed
+    opts = dict(criterion="liftoff", probability=0.5, roughness="none", realisations=1,
+                min_speed_kmh=5.0, max_speed_kmh=45.0, scan_step_kmh=10.0, tolerance_kmh=2.0,
+                road_length=30.0, obstacle_at=12.0, axle=axle)
+    a = critical_speed(HALF, **opts)
+    b = critical_speed(FULL, **opts)
+    # the same crossings (closed form above): the same speed, the front or rear wheels
+    # standing for their axle
+    assert a.speed_kmh is not None and b.speed_kmh == a.speed_kmh

@@ -144,8 +144,9 @@ def study_sections(page, folders):
                       "finished so far.")
 
     page.heading("Verdict")
-    page.para("P(field 3): some 40 cm segment after the obstacle with D > 60 % on either axle; "
-              "P(lift-off): a tyre left the road. Speeds at which a probability reaches 50 %:")
+    page.para("P(field 3): some 40 cm segment after the obstacle with D > 60 % on any axle "
+              "(any wheel of a full car); P(lift-off): a tyre left the road. Speeds at which a "
+              "probability reaches 50 %:")
     lines = _verdict(agg, label_cols)
     level = "bad" if (agg["p_field3"] >= 0.5).any() else (
         "warn" if (agg["p_liftoff"] > 0).any() else "ok")

@@ -21,7 +21,8 @@ from dataclasses import dataclass, field
 
 from ..errors import InputError
 from .crossing import crossing_rows
-from .run import study_road
+from .aggregate import axle_of
+from .run import study_road, two_track_vehicle
 from .spec import MAX_SPEED_KMH, MIN_SPEED_KMH, study_from_dict
 
 __all__ = ["critical_speed", "CriticalSpeed", "CRITERION_NAMES"]
@@ -169,14 +170,17 @@ def critical_speed(vehicle, obstacle="paper", *, criterion="field3", probability
     evaluations = []
     cache = {}
 
+    two = two_track_vehicle(veh)
+
     def road(r):
         if r not in roads:
-            roads[r] = study_road(study, rough, r, 0)
+            roads[r] = study_road(study, rough, r, 0, two_track=two)
         return roads[r]
 
     def hit(rows):
         key = "n_field3" if criterion == "field3" else "n_liftoffs"
-        sel = [row for row in rows if axle == "any" or row["axle"] == axle]
+        # the front axle of a full car: either front wheel
+        sel = [row for row in rows if axle == "any" or axle_of(row["axle"]) == axle]
         return any(row[key] > 0 for row in sel)
 
     def met(v_kmh):
