@@ -222,3 +222,19 @@ def test_critical_speed_of_full_car_of_half_on_identical_tracks(axle):
     # the same crossings (closed form above): the same speed, the front or rear wheels
     # standing for their axle
     assert a.speed_kmh is not None and b.speed_kmh == a.speed_kmh
+
+
+def test_study_over_a_cushion_car_rides_it_truck_straddles_it(tmp_path):
+    # physical (SPEC-vehicles V2): the 1.70 m cushion; the car's wheels (track 1.5 m) ride
+    # over it, the truck's (track 2.03 m) pass either side of it and so feel a flat road
+    s = study_from_dict(spec(vehicles=["passenger-car-full", "heavy-truck-full"],
+                             speeds_kmh=[30], obstacles=["cushion"]))
+    run_study(s, tmp_path, workers=1, plots=False)
+    rows = read_rows(tmp_path).set_index(["vehicle", "axle"])
+    car, truck = rows.loc["passenger-car-full"], rows.loc["heavy-truck-full"]
+    assert (car.n_field3 > 0).all() and (car.max_force_N > 1.5 * car.static_load_N).all()
+    assert (truck.n_field3 == 0).all() and (truck.n_liftoffs == 0).all()
+    # a flat road: the static load throughout, to round-off
+    np.testing.assert_allclose(truck.max_force_N, truck.static_load_N, rtol=1e-9)
+    np.testing.assert_allclose(truck.min_force_N, truck.static_load_N, rtol=1e-9)
+    assert (truck.max_D_percent.abs() < 1e-6).all()
