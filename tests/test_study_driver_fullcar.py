@@ -9,6 +9,7 @@ one-track road of the same seed), and identity of resumed rows."""
 from __future__ import annotations
 
 import copy
+import re
 import json
 
 import numpy as np
@@ -238,3 +239,23 @@ def test_study_over_a_cushion_car_rides_it_truck_straddles_it(tmp_path):
     np.testing.assert_allclose(truck.max_force_N, truck.static_load_N, rtol=1e-9)
     np.testing.assert_allclose(truck.min_force_N, truck.static_load_N, rtol=1e-9)
     assert (truck.max_D_percent.abs() < 1e-6).all()
+
+
+def test_obstacles_with_a_lateral_extent_in_a_study(tmp_path):
+    # a bump under the left wheel line only (y = 0.75 +- 0.4 m): the full car's left wheels
+    # ride it, its right wheels and the half car (on the centre line) do not
+    ob = {"preset": "paper", "width": 0.8, "y": 0.75, "label": "left-bump"}
+    s = study_from_dict(spec(vehicles=[HALF, FULL], speeds_kmh=[30], obstacles=[ob]))
+    assert s.obstacles[0].options == {"width": 0.8, "y": 0.75}
+    run_study(s, tmp_path, workers=1, plots=False)
+    rows = read_rows(tmp_path).set_index(["vehicle", "axle"])
+    full, half = rows.loc["car-full"], rows.loc["passenger-car"]
+    assert full.loc["fl", "n_field3"] > 0 and full.loc["fr", "n_field3"] == 0
+    assert (full.loc[["fr", "rr"], "max_force_N"] < full.loc[["fl", "rl"], "max_force_N"]
+            .to_numpy()).all()
+    # the half car on a flat road: its static loads throughout
+    np.testing.assert_allclose(half.max_force_N, half.static_load_N, rtol=1e-9)
+    for bad, key in (({"width": -1.0}, "obstacles[0].width"), ({"y": "left"}, "obstacles[0].y"),
+                     ({"skew_deg": 89.9}, "obstacles[0]")):
+        with pytest.raises(InputError, match=rf"^{re.escape(key)}"):
+            study_from_dict(spec(vehicles=[FULL], obstacles=[{"preset": "paper", **bad}]))

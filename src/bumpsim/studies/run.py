@@ -135,6 +135,11 @@ def road_of_seed(study: Study, roughness: str, seed: int, obstacle_index: int, *
                                  **study.synthesis)
     if two_track:
         return TwoTrackProfile.from_roughness(road, None, obstacles), x_b
+    if any(o.lateral for o in obstacles):
+        # an obstacle of limited width or skewed: a single-line vehicle rides the lane centre
+        # line and sees it where it covers that line (bumpsim.road.profile.line_profile)
+        return TwoTrackProfile.from_roughness(road, None, obstacles).wheel_profile(
+            0.0, "centre"), x_b
     return add_obstacles(road, obstacles), x_b
 
 

@@ -44,7 +44,8 @@ _TOP_KEYS = {"name", "description", "vehicles", "speeds_kmh", "roughness", "obst
 _ROAD_KEYS = {"length", "dx", "obstacle_at", "method", "fade_in"}
 _DEFICIT_KEYS = {"segment_length", "covered_length", "thresholds"}
 _OBSTACLE_KEYS = {"preset", "shape", "label", "at", "length", "height", "top_length",
-                  "ramp_length", "plateau_length", "ramp", "count", "spacing"}
+                  "ramp_length", "plateau_length", "ramp", "count", "spacing",
+                  "width", "y", "skew_deg"}   # the last three: lateral extent, SPEC-vehicles V2
 _SHAPE_OPTIONS = ("top_length", "ramp_length", "plateau_length", "ramp")
 
 DEFAULT_CHUNK_CROSSINGS = 48
@@ -502,6 +503,11 @@ def _obstacles(value, default_at):
             if k in entry:
                 opts[k] = _number(f"{key}.{k}", entry[k], "m",
                                   allow_zero=(k in ("top_length", "plateau_length")))
+        if "width" in entry:
+            opts["width"] = _number(f"{key}.width", entry["width"], "m")
+        for k, unit in (("y", "m"), ("skew_deg", "deg")):
+            if k in entry:
+                opts[k] = _number(f"{key}.{k}", entry[k], unit, positive=False)
         if "ramp" in entry:
             if not isinstance(entry["ramp"], str):
                 raise _err(f"{key}.ramp", f"must be a string, got {entry['ramp']!r}")
