@@ -236,3 +236,19 @@ def test_example_driver_study_is_valid():
     assert s.driver.bump_kmh == 20.0 and s.speeds_kmh == (30.0, 40.0, 50.0, 60.0)
     # 2 vehicles x 4 approach speeds x 2 roughness x 20 roads; 2 + 4 rows per crossing
     assert (s.n_crossings, s.n_rows) == (320, 160 * 2 + 160 * 4)
+
+
+def test_driver_study_on_the_command_line(tmp_path, capsys):
+    (tmp_path / "s.toml").write_text(
+        'vehicles = ["passenger-car"]\nroughness = ["none"]\ndt = 1e-3\n'
+        '[road]\nlength = 40.0\nobstacle_at = 20.0\n'
+        '[driver]\napproach_kmh = {start = 30, stop = 40, step = 10}\nbump_kmh = 20\n'
+        'decel_m_s2 = 4\naccel_m_s2 = 2\n')
+    out = tmp_path / "o"
+    assert main(["study", str(tmp_path / "s.toml"), "--out", str(out), "--workers", "1",
+                 "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    assert "2 approach speeds, braking at 4 m/s^2 to 20 km/h" in err
+    rows = pd.read_csv(out / "rows.csv")
+    assert rows.bump_speed_kmh.tolist() == [20.0] * 4 and rows.speed_kmh.tolist() == [30, 30,
+                                                                                     40, 40]

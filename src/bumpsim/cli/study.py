@@ -90,8 +90,11 @@ def run(args) -> int:
         from ..studies.adaptive import describe
         print(describe(study, args.out), file=sys.stderr)
     else:
+        speeds = "speeds" if study.driver is None else (
+            f"approach speeds, braking at {study.driver.decel_m_s2:g} m/s^2 to "
+            f"{study.driver.bump_kmh:g} km/h at the obstacle,")
         print(f"bumpsim study {study.name}: {study.n_crossings} crossings "
-              f"({len(study.vehicles)} vehicles x {len(study.speeds_kmh)} speeds x "
+              f"({len(study.vehicles)} vehicles x {len(study.speeds_kmh)} {speeds} x "
               f"{len(study.roughness)} roughness x {len(study.obstacles)} obstacles, up to "
               f"{study.realisations} realisations), dt = {study.dt:g} s -> {args.out}",
               file=sys.stderr)
