@@ -259,3 +259,20 @@ def test_obstacles_with_a_lateral_extent_in_a_study(tmp_path):
                      ({"skew_deg": 89.9}, "obstacles[0]")):
         with pytest.raises(InputError, match=rf"^{re.escape(key)}"):
             study_from_dict(spec(vehicles=[FULL], obstacles=[{"preset": "paper", **bad}]))
+
+
+def test_full_car_study_comfort_columns(tmp_path):
+    s = study_from_dict(spec(vehicles=[HALF, FULL.replace(seat_x=0.4)], speeds_kmh=[30],
+                             comfort=True))
+    run_study(s, tmp_path, workers=1, plots=False)
+    rows = read_rows(tmp_path).set_index(["vehicle", "axle"])
+    full, half = rows.loc["car-full"], rows.loc["passenger-car"]
+    # identical tracks: each wheel feels what the half car feels above its axle, the CG alike;
+    # the switch nodes of the other wheel of an axle change the resampled record: 1e-5
+    for w, axle in (("fl", "front"), ("fr", "front"), ("rl", "rear"), ("rr", "rear")):
+        for c in ("a_w_m_s2", "vdv_m_s1_75", "a_w_cg_m_s2"):
+            assert full.loc[w, c] == pytest.approx(half.loc[axle, c], rel=1e-5), (w, c)
+    # the full car's seat 0.4 m ahead of the CG, the half car's at the CG (it gives no seat)
+    np.testing.assert_allclose(half.a_w_seat_m_s2, half.a_w_cg_m_s2, rtol=1e-12)
+    assert (full.a_w_seat_m_s2 != full.a_w_cg_m_s2).all()
+    assert rows.comfort_label.notna().all()
