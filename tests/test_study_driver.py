@@ -252,3 +252,35 @@ def test_driver_study_on_the_command_line(tmp_path, capsys):
     rows = pd.read_csv(out / "rows.csv")
     assert rows.bump_speed_kmh.tolist() == [20.0] * 4 and rows.speed_kmh.tolist() == [30, 30,
                                                                                      40, 40]
+
+
+# ----------------------------------------------------------------------------- fuzzing
+from hypothesis import given, strategies as st  # noqa: E402
+
+_driver_values = st.one_of(
+    st.none(), st.booleans(), st.integers(-10**6, 10**18), st.text(max_size=4),
+    st.floats(allow_nan=True, allow_infinity=True), st.lists(st.floats(-1e3, 1e3), max_size=3),
+    st.sampled_from([{"start": 20, "stop": 60, "step": 10}, {"start": 1, "stop": 2},
+                     {"start": 1e-3, "stop": 1e9, "step": 1e-6}, [0.1, 540], [1e-9], {}]))
+
+
+@given(table=st.dictionaries(st.sampled_from(["approach_kmh", "bump_kmh", "decel_m_s2",
+                                              "accel_m_s2", "h_cg", "brake_at"]),
+                             _driver_values, max_size=5),
+       good=st.booleans())
+def test_any_driver_table_gives_a_study_or_an_input_error(table, good):
+    from bumpsim import guard
+    base = {"vehicles": ["passenger-car", "passenger-car-full"], "roughness": ["none"],
+            "road": {"length": 60.0, "obstacle_at": 40.0}}
+    data = {**base, "driver": ({**DRIVER, **table} if good else table)}
+    try:
+        s = study_from_dict(data)
+    except InputError:
+        return
+    assert s.driver is not None and s.n_crossings >= 1
+    est = guard.study_estimate(s)
+    for v in (est.steps, est.memory, est.seconds, est.steps_per_crossing):
+        assert np.isfinite(v) and v > 0
+    for kmh in s.speeds_kmh[:3]:
+        prof, extra = crossing_speed(s, 0, s.vehicles[0], kmh)
+        assert np.all(np.isfinite(prof.v)) and 0 < extra["bump_speed_kmh"] <= kmh
