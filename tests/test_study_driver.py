@@ -252,6 +252,9 @@ def test_driver_study_on_the_command_line(tmp_path, capsys):
     rows = pd.read_csv(out / "rows.csv")
     assert rows.bump_speed_kmh.tolist() == [20.0] * 4 and rows.speed_kmh.tolist() == [30, 30,
                                                                                      40, 40]
+    assert main(["report", str(out), "--out", str(tmp_path / "r.html")]) == 0
+    html = (tmp_path / "r.html").read_text()
+    assert "approach speeds" in html and "brakes at 4 m/s^2 to 20 km/h at the obstacle" in html
 
 
 # ----------------------------------------------------------------------------- fuzzing

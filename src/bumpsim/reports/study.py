@@ -65,7 +65,9 @@ def _inputs(meta, folder):
     d = st.get("deficit", {})
     pairs = [("study", st.get("name", Path(folder).name)),
              ("vehicles", ", ".join(vehicles)),
-             ("speeds", ", ".join(num(v) for v in st.get("speeds_kmh", [])) + " km/h"),
+             ("approach speeds" if st.get("driver") else "speeds",
+              ", ".join(num(v) for v in st.get("speeds_kmh", [])) + " km/h"),
+             *_driver_inputs(st.get("driver")),
              ("roughness", ", ".join(map(str, st.get("roughness", [])))),
              ("obstacles", "; ".join(obstacles)),
              ("road realisations", f"{st.get('realisations', '?')} per roughness level "
@@ -81,6 +83,18 @@ def _inputs(meta, folder):
              ("crossings", str(meta.get("n_crossings", "?"))),
              ("folder", str(folder))]
     return pairs
+
+
+def _driver_inputs(driver):
+    """The ``[driver]`` table of a study in words (none for constant speeds)."""
+    if not isinstance(driver, dict):
+        return []
+    h = driver.get("h_cg")
+    return [("driver", f"brakes at {num(driver.get('decel_m_s2'))} m/s^2 to "
+                       f"{num(driver.get('bump_kmh'))} km/h at the obstacle, then accelerates "
+                       f"at {num(driver.get('accel_m_s2'))} m/s^2 back to the approach speed; "
+                       + (f"load transfer with h_cg = {num(h)} m" if h is not None
+                          else "load transfer from each vehicle's own h_cg"))]
 
 
 def _first_reaching(g, col, level=0.5):
