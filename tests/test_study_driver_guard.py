@@ -7,6 +7,7 @@ growth of the peak resident set (half and full car; docs/reliability.md)."""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -75,7 +76,7 @@ def test_full_car_costs_more_per_step():
 
 
 MEASURE = r'''
-import json, resource, sys
+import ctypes, gc, json, os, sys, threading, time
 import bumpsim
 from bumpsim import guard
 from bumpsim.road import default_road
@@ -89,12 +90,31 @@ dt = (length - v.wheelbase) / V / steps
 road = default_road("A", seed=2, length=length, obstacle_at=60.0)
 est = guard.crossing_estimate(length - v.wheelbase, V, dt, 1e-3, system=v.system(),
                               samples=len(road))
-rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+page = os.sysconf("SC_PAGE_SIZE")
+def rss():
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * page
+gc.collect()
+try:                      # give the memory freed by the warm-up back to the system
+    ctypes.CDLL("libc.so.6").malloc_trim(0)
+except OSError:
+    pass
+rss0 = rss()
+peak = [rss0]
+stop = threading.Event()
+def poll():
+    while not stop.is_set():
+        peak[0] = max(peak[0], rss())
+        time.sleep(0.002)
+th = threading.Thread(target=poll, daemon=True)
+th.start()
 res = bumpsim.simulate(v, road, V, dt=dt)
 res.timeseries
 res.deficit(60.0)
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-print(json.dumps({"measured": peak - rss0, "estimated": est.memory - guard.BASE_MEMORY}))
+peak[0] = max(peak[0], rss())
+stop.set()
+th.join()
+print(json.dumps({"measured": peak[0] - rss0, "estimated": est.memory - guard.BASE_MEMORY}))
 '''
 
 
@@ -105,13 +125,15 @@ def _measure(vehicle):
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+@pytest.mark.skipif(not os.path.exists("/proc/self/statm"), reason="needs /proc (Linux)")
 def test_memory_estimate_of_half_and_full_car_against_the_measured():
     half, full = _measure("half"), _measure("full")
     for m in (half, full):
         ratio = m["measured"] / m["estimated"]
         # the stated factor (docs/reliability.md): the crossing's own memory, the interpreter's
-        # fixed part excluded, is estimated within a factor 2.5 either way (measured 0.51 on
-        # the 2-core machine: the guard errs on the safe side)
+        # fixed part excluded (the growth of the resident set over the warmed-up process), is
+        # estimated within a factor 2.5 either way (measured about 0.5: the guard errs on the
+        # safe side)
         assert 0.4 < ratio < 2.5, m
     # the full car's calibration: its memory relative to the half car's as estimated, within
     # 20 % (measured 1.77 for an estimate of 1.79)
