@@ -1,10 +1,13 @@
-"""Command-line start-up and the figures of issue 9, as ratios to a baseline measured in the
-same run: ``python -c pass`` (the interpreter's own start-up).
+"""Command-line start-up and the figures of issue 9, as ratios to baselines measured in the
+same run: ``python -c pass`` (the interpreter's own start-up) and ``python -c "import numpy"``
+(the floor of any command that computes).
 
 * ``bumpsim --help`` (must not import numpy, pandas, numba, matplotlib; target < 0.3 s);
-* ``bumpsim analyze`` of a 1 km profile at 5 cm (target < 1 s);
+* ``bumpsim analyze`` of a 1 km profile at 5 cm, from a fresh process (target < 1 s), and the
+  heavy packages it imports (none but numpy: its Welch PSD uses numpy's FFT, its IRI numpy's
+  matrix products, so scipy.signal, scipy.linalg and numba stay unloaded);
 * ``bumpsim vehicle heavy-truck``;
-* the in-process IRI of that profile (the analysis proper, without start-up).
+* the in-process analysis of that profile (without start-up).
 
 Wall-clock times are the best of ``--repeat`` runs (default 5); on a busy machine they vary, the
 ratios less. Run: ``python benchmarks/bench_cli.py``
@@ -37,7 +40,11 @@ def main(argv=None):
                         "--obstacle", "none", "--out", str(road)], check=True,
                        capture_output=True)
         base = wall([py, "-c", "pass"], args.repeat)
-        print(f"baseline: python -c pass                 {base:7.3f} s")
+        print(f"{'baseline: python -c pass':40s} {base:7.3f} s")
+        numpy_t = wall([py, "-c", "import numpy"], args.repeat)
+        label = 'baseline: python -c "import numpy"'
+        print(f"{label:40s} {numpy_t:7.3f} s = "
+              f"{numpy_t / base:5.1f} x baseline")
         rows = [("bumpsim --help", [py, "-m", "bumpsim", "--help"], 0.3),
                 ("bumpsim vehicle heavy-truck", [py, "-m", "bumpsim", "vehicle", "heavy-truck"],
                  None),
@@ -53,6 +60,13 @@ def main(argv=None):
                 "{'numpy', 'pandas', 'numba', 'matplotlib', 'scipy'}))")
         loaded = subprocess.run([py, "-c", code], capture_output=True, text=True).stdout
         print(f"heavy modules imported by bumpsim --help: {loaded.strip().splitlines()[-1]}")
+        code = ("import sys, contextlib, io; from bumpsim.cli import main\n"
+                "with contextlib.redirect_stdout(io.StringIO()):\n"
+                f"    main(['analyze', {str(road)!r}])\n"
+                "print(sorted({m.split('.')[0] for m in sys.modules} & "
+                "{'numpy', 'pandas', 'numba', 'matplotlib', 'scipy', 'pyarrow'}))")
+        loaded = subprocess.run([py, "-c", code], capture_output=True, text=True).stdout
+        print(f"heavy modules imported by bumpsim analyze: {loaded.strip().splitlines()[-1]}")
 
         import bumpsim
         from bumpsim.road.analysis import analyze_profile

@@ -1,8 +1,11 @@
 """Profile analysis: Welch PSD, ISO 8608 level and class, RMS, and the IRI (SPEC 7).
 
 PSD
-    :func:`welch_psd` estimates the one-sided displacement PSD [m^3] per cycle/m with
-    :func:`scipy.signal.welch` (Hann window, 50 % overlap, linear detrend per segment). A profile
+    :func:`welch_psd` estimates the one-sided displacement PSD [m^3] per cycle/m by Welch's
+    method (periodic Hann window, 50 % overlap, linear detrend per segment, mean of the modified
+    periodograms), computed with :mod:`numpy.fft`; it equals :func:`scipy.signal.welch` with
+    those options to round-off (tested), without importing :mod:`scipy.signal`, whose import
+    alone costs several times the whole analysis of a 1 km profile. A profile
     with irregular spacing is first resampled linearly (it is piecewise linear by contract) at
     its median spacing. :func:`fit_level` fits the level of a given spectral shape by the
     **unbiased** estimator, the mean over the fitting band of the ratio ``G_welch(n) / shape(n)``;
@@ -48,15 +51,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.linalg
-import scipy.signal
 
 from ..errors import InputError
 from .psd import ISO8608, ISO_N0, iso_class_of
 
 __all__ = ["GOLDEN_CAR", "IRI_SPEED", "golden_car_system", "golden_car_matrices",
            "golden_car_gain", "iri", "iri_segments", "cumulative_iri", "iri_response",
-           "welch_psd", "fit_level", "fit_waviness", "profile_rms", "analyze_profile",
+           "welch_psd", "welch_periodograms", "fit_level", "fit_waviness", "profile_rms", "analyze_profile",
            "uniform_samples"]
 
 #: Golden-car parameters (Sayers 1995; ASTM E1926): k1 = kt/ms, k2 = ks/ms [1/s^2],
@@ -90,12 +91,43 @@ def golden_car_system(k1=653.0, k2=63.3, c=6.0, mu=0.15):
     return A, B
 
 
+#: Degree of the Taylor polynomial of :func:`_expm`, applied to matrices of 1-norm <= 1/2:
+#: the truncation error is below 0.5^19 / 19! (about 2e-23) relative, far below round-off.
+_TAYLOR_DEGREE = 18
+
+
+def _expm(m):
+    """Matrix exponentials of a stack of small matrices ``m`` (shape (k, n, n)) [-].
+
+    Scaling and squaring (Moler & Van Loan 2003, "Nineteen dubious ways to compute the
+    exponential of a matrix, twenty-five years later", SIAM Rev. 45(1), method 3): each matrix
+    is divided by ``2^s``, with ``s`` the smallest integer giving a 1-norm <= 1/2, its
+    exponential summed as a Taylor polynomial of degree :data:`_TAYLOR_DEGREE` (Horner), then
+    squared ``s`` times. Equal to :func:`scipy.linalg.expm` to round-off (tested) without
+    importing scipy.linalg, which would cost more than the whole IRI of a 1 km profile.
+    """
+    m = np.asarray(m, dtype=float)
+    norm = np.abs(m).sum(axis=-2).max(axis=-1)                     # 1-norm of each matrix
+    with np.errstate(divide="ignore"):
+        s = np.where(norm > 0.5, np.ceil(np.log2(np.where(norm > 0, norm, 1.0) / 0.5)), 0.0)
+    s = s.astype(int)
+    a = m / (2.0 ** s)[:, None, None]
+    eye = np.broadcast_to(np.eye(m.shape[-1]), m.shape)
+    e = eye + a / _TAYLOR_DEGREE
+    for k in range(_TAYLOR_DEGREE - 1, 0, -1):
+        e = eye + (a @ e) / k
+    for k in range(int(s.max(initial=0))):
+        sel = s > k
+        e[sel] = e[sel] @ e[sel]
+    return e
+
+
 def golden_car_matrices(dx, speed=IRI_SPEED, **car):
     """Discrete transition matrices ``ST`` and ``PR`` for intervals ``dx`` [m].
 
     ``ST = expm(A dx / V)``, ``PR = integral_0^dt expm(A s) B ds = A^-1 (ST - I) B`` (Sayers
     1995 Eq. 11), computed together from the exponential of the augmented matrix
-    ``[[A, B], [0, 0]] dt``.
+    ``[[A, B], [0, 0]] dt`` (:func:`_expm`).
 
     Parameters
     ----------
@@ -117,7 +149,7 @@ def golden_car_matrices(dx, speed=IRI_SPEED, **car):
     aug[:, :4, :4] = A
     aug[:, :4, 4] = B
     aug *= (dxs / float(speed))[:, None, None]
-    e = scipy.linalg.expm(aug)
+    e = _expm(aug)
     st, pr = e[:, :4, :4], e[:, :4, 4]
     if np.ndim(dx) == 0:
         return st[0], pr[0]
@@ -143,19 +175,31 @@ def golden_car_gain(wavelength, **car):
     return out if np.ndim(wavelength) else float(out[0])
 
 
-try:  # the recursion is a tight scalar loop: numba when available, numpy otherwise
-    from numba import njit
-except ImportError:  # pragma: no cover - numba is a dependency
-    njit = None
+# The recursion is a tight scalar loop. Importing numba and loading its compiled code takes
+# longer than running the loop in plain Python over a few hundred thousand intervals (about
+# 0.5 us per interval), so numba is used only for longer profiles or once it is loaded anyway;
+# both paths do the same floating-point operations in the same order (tested equal).
+_COMPILE_FROM = 400_000    # intervals from which the compiled loop pays for its import
+_compiled = {}
 
 
-def _run_py(st, pr, idx, u, z0):  # pragma: no cover - used without numba only
-    z = z0.copy()
-    out = np.empty(u.size)
-    for i in range(u.size):
-        z = st[idx[i]] @ z + pr[idx[i]] * u[i]
-        out[i] = abs(z[0] - z[2])
-    return out
+def _jit(func):
+    """``func`` compiled by numba (cached on disk), or ``func`` itself without numba."""
+    if func not in _compiled:
+        try:
+            from numba import njit
+        except ImportError:  # pragma: no cover - numba is a dependency
+            _compiled[func] = func
+        else:
+            _compiled[func] = njit(cache=True)(func)
+    return _compiled[func]
+
+
+def _use_compiled(work):
+    """Whether a loop of ``work`` iterations should run compiled."""
+    import sys
+
+    return work >= _COMPILE_FROM or "numba" in sys.modules
 
 
 def _run_loop(st, pr, idx, u, z0):
@@ -174,7 +218,34 @@ def _run_loop(st, pr, idx, u, z0):
     return out
 
 
-_run = njit(cache=True)(_run_loop) if njit is not None else _run_py
+def _run_python(st, pr, idx, u, z0):
+    """:func:`_run_loop` on Python floats (the same operations, without numba)."""
+    mats = [tuple(sum(s.tolist(), [])) + tuple(p.tolist()) for s, p in zip(st, pr)]
+    z0_, z1_, z2_, z3_ = z0.tolist()
+    out = [0.0] * u.size
+    if len(mats) == 1:
+        steps = ((mats[0], ui) for ui in u.tolist())
+    else:
+        steps = ((mats[k], ui) for k, ui in zip(idx.tolist(), u.tolist()))
+    for i, ((s00, s01, s02, s03, s10, s11, s12, s13, s20, s21, s22, s23, s30, s31, s32, s33,
+              p0, p1, p2, p3), ui) in enumerate(steps):
+        a0 = s00 * z0_ + s01 * z1_ + s02 * z2_ + s03 * z3_ + p0 * ui
+        a1 = s10 * z0_ + s11 * z1_ + s12 * z2_ + s13 * z3_ + p1 * ui
+        a2 = s20 * z0_ + s21 * z1_ + s22 * z2_ + s23 * z3_ + p2 * ui
+        a3 = s30 * z0_ + s31 * z1_ + s32 * z2_ + s33 * z3_ + p3 * ui
+        z0_, z1_, z2_, z3_ = a0, a1, a2, a3
+        out[i] = abs(a0 - a2)
+    return np.array(out, dtype=float)
+
+
+def _run(st, pr, idx, u, z0, compiled=None):
+    """Rectified slopes ``|Z1 - Z3|`` [-] of the recursion ``Z <- ST[idx] Z + PR[idx] u``.
+
+    ``compiled`` forces the numba (True) or the plain-Python loop (False); default by size.
+    """
+    if compiled is None:
+        compiled = _use_compiled(u.size)
+    return (_jit(_run_loop) if compiled else _run_python)(st, pr, idx, u, z0)
 
 
 def _is_regular(x, rtol=1e-6):
@@ -207,8 +278,11 @@ def _window_sequential_loop(x, y, base):
     return y
 
 
-_window_sequential = (njit(cache=True)(_window_sequential_loop) if njit is not None
-                      else _window_sequential_loop)
+def _window_sequential(x, y, base):
+    """:func:`_window_sequential_loop`, compiled for long profiles (see :func:`_run`)."""
+    work = x.size * max(1, int(np.count_nonzero(x - x[0] <= base)))
+    return (_jit(_window_sequential_loop) if _use_compiled(work)
+            else _window_sequential_loop)(x, y, base)
 
 
 def _continuous_average(x, y, base):
@@ -423,8 +497,62 @@ def uniform_samples(profile, dx=None):
     return xs, profile.elevation(xs)
 
 
+def _detrend_linear(segments):
+    """``segments`` [m] minus their least-squares lines, row by row (shape (k, m))."""
+    m = segments.shape[-1]
+    t = np.arange(m, dtype=float) - 0.5 * (m - 1)          # centred: the fit decouples
+    mean = segments.mean(axis=-1, keepdims=True)
+    slope = (segments @ t)[:, None] / float(t @ t)
+    return segments - mean - slope * t
+
+
+def welch_periodograms(z, spacing, nperseg):
+    """One-sided Welch PSD of uniformly spaced samples, with :mod:`numpy.fft`.
+
+    The estimate of :func:`scipy.signal.welch` with ``window="hann"`` (periodic), ``noverlap =
+    nperseg // 2``, ``detrend="linear"``, ``scaling="density"``, ``average="mean"`` (Welch 1967,
+    "The use of fast Fourier transform for the estimation of power spectra", IEEE Trans. Audio
+    Electroacoust. 15(2)): each segment of ``nperseg`` samples is detrended by its least-squares
+    line, multiplied by the window ``w``, transformed; ``|X_k|^2 / (fs sum w^2)`` is doubled at
+    every frequency but 0 and the Nyquist frequency (one-sided), and averaged over the segments.
+
+    Parameters
+    ----------
+    z : array_like, shape (m,)
+        Samples [m].
+    spacing : float
+        Sample spacing [m] (the sampling frequency is ``1 / spacing`` [cycles/m]).
+    nperseg : int
+        Samples per segment, ``2 <= nperseg <= m``.
+
+    Returns
+    -------
+    n : ndarray, shape (nperseg // 2 + 1,)
+        Spatial frequencies [cycles/m].
+    G : ndarray, shape (nperseg // 2 + 1,)
+        One-sided PSD [m^3] (m^2 per cycle/m).
+    """
+    z = np.asarray(z, dtype=float)
+    nperseg = int(nperseg)
+    if not 2 <= nperseg <= z.size:
+        raise InputError(f"Welch segment of {nperseg} samples for {z.size} samples: need "
+                         f"2 <= nperseg <= samples")
+    step = nperseg - nperseg // 2
+    count = (z.size - nperseg) // step + 1
+    rows = np.arange(count)[:, None] * step + np.arange(nperseg)
+    window = 0.5 - 0.5 * np.cos(2.0 * math.pi * np.arange(nperseg) / nperseg)  # periodic Hann
+    spec = np.fft.rfft(_detrend_linear(z[rows]) * window, n=nperseg, axis=-1)
+    fs = 1.0 / float(spacing)
+    g = (spec.real ** 2 + spec.imag ** 2).mean(axis=0) / (fs * float(window @ window))
+    if nperseg % 2:
+        g[1:] *= 2.0
+    else:
+        g[1:-1] *= 2.0
+    return np.fft.rfftfreq(nperseg, float(spacing)), g
+
+
 def welch_psd(profile, *, nperseg=None, dx=None, segment_length=None):
-    """One-sided displacement PSD of a profile by Welch's method (scipy.signal.welch).
+    """One-sided displacement PSD of a profile by Welch's method (:func:`welch_periodograms`).
 
     Parameters
     ----------
@@ -450,9 +578,7 @@ def welch_psd(profile, *, nperseg=None, dx=None, segment_length=None):
         seg = 100.0 if segment_length is None else float(segment_length)
         nperseg = 2 ** int(math.ceil(math.log2(max(seg / h, 8))))
     nperseg = int(min(nperseg, z.size))
-    n, g = scipy.signal.welch(z, fs=1.0 / h, window="hann", nperseg=nperseg,
-                              detrend="linear", scaling="density")
-    return n, g
+    return welch_periodograms(z, h, nperseg)
 
 
 def _fit_mask(n, band, nperseg_len):

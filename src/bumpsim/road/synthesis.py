@@ -29,8 +29,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.fft import irfft, next_fast_len
-from scipy.special import gamma as gamma_function, kv
+# scipy.fft and scipy.special are imported where used: importing them costs more than
+# reading and analysing a 1 km profile, which imports this module through bumpsim.road
 
 from ..errors import InputError
 from .profile import DEFAULT_TRACK_WIDTH, Profile, TwoTrackProfile
@@ -107,6 +107,8 @@ def _mixed(g, n, second):
 
 
 def _ifft(spec, n_samples, dx, n1, n2, rng, start, n_waves, second=None):
+    from scipy.fft import irfft, next_fast_len
+
     m_min = max(n_samples, int(math.ceil(_PERIOD_WAVELENGTHS / (n1 * dx))))
     m = next_fast_len(m_min, real=True)
     dn = 1.0 / (m * dx)
@@ -272,6 +274,8 @@ def isotropic_coherence(n, track_width, w=2.0) -> np.ndarray:
     w : float, optional
         Waviness of the one-track PSD [-], > 0 (ISO 8608: 2).
     """
+    from scipy.special import gamma as gamma_function, kv
+
     n = np.asarray(n, dtype=float)
     nu = 0.5 * float(w)
     u = 2.0 * math.pi * np.abs(n) * float(track_width)
