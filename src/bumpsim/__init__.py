@@ -10,7 +10,37 @@ The names below are imported on first use (PEP 562), so that ``import bumpsim`` 
 """
 __version__ = "0.1.0"
 
-from .errors import InputError
+
+def _ctrl_c_at_start_up():
+    """When this import starts the command line (``python -m bumpsim`` or the ``bumpsim``
+    script), a Ctrl-C before :func:`bumpsim.cli.main` installs its own handler ends the
+    process at once with one line and status 130: nothing has been written or started yet.
+    A library import leaves SIGINT alone."""
+    import os
+    import sys
+    orig = list(getattr(sys, "orig_argv", []))
+    as_module = sys.argv[:1] == ["-m"] and any(
+        a == "-m" and b in ("bumpsim", "bumpsim.__main__") for a, b in zip(orig, orig[1:]))
+    main = sys.modules.get("__main__")
+    as_script = os.path.basename(str(getattr(main, "__file__", "") or "")) == "bumpsim" \
+        and getattr(main, "__spec__", None) is None
+    if not (as_module or as_script):
+        return
+    import signal
+
+    def interrupted(signum, frame):
+        os.write(2, b"bumpsim: interrupted\n")
+        os._exit(130)
+
+    try:
+        signal.signal(signal.SIGINT, interrupted)
+    except ValueError:       # pragma: no cover - not the main thread
+        pass
+
+
+_ctrl_c_at_start_up()     # first: the command line's earliest moment in bumpsim
+
+from .errors import InputError  # noqa: E402
 
 # public name -> module that defines it (imported on first access)
 _LAZY = {

@@ -8,7 +8,10 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
+import signal
 import sys
+import threading
 
 from .. import __version__
 from ..errors import InputError
@@ -39,6 +42,46 @@ COMMAND_HELP = {
 }
 
 EXIT_INPUT = 2
+EXIT_INTERRUPTED = 130      # 128 + SIGINT, as a shell reports a command stopped by Ctrl-C
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C of a command (a :class:`KeyboardInterrupt`, so that every handler of those
+    applies).
+
+    :func:`main` raises this subclass from its own SIGINT handler rather than the interpreter's
+    plain :class:`KeyboardInterrupt`: CPython remembers a plain one that leaves code run by
+    ``exec`` of a string (as some libraries do while they are imported, e.g. scipy's
+    array-API layer) and then ends the process by SIGINT at exit, whatever status the
+    command returned; it remembers the exact class only.
+    """
+
+
+_COMMAND = ["bumpsim"]      # the prefix of the interrupted line: "bumpsim COMMAND"
+
+
+def _importing(frame) -> bool:
+    """Whether ``frame`` runs inside an import (a frame of :mod:`importlib` below it)."""
+    while frame is not None:
+        if frame.f_code.co_filename.startswith("<frozen importlib."):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _interrupt(signum, frame):
+    """SIGINT while a command runs: :class:`Interrupted`, or, inside an import, the end.
+
+    An exception raised in the middle of an import does not reach :func:`main` reliably:
+    extension modules turn it into an ``ImportError`` (numpy: "PyCapsule_Import could not
+    import module"), optional imports swallow it. An import writes nothing and a running
+    study handles SIGINT itself (:mod:`bumpsim.studies.run`), so then the process ends at once
+    with the same line and status.
+    """
+    if _importing(frame):
+        os.write(2, f"{_COMMAND[0]}: interrupted\n".encode())
+        os._exit(EXIT_INTERRUPTED)
+    raise Interrupted()
 
 
 class _Parser(argparse.ArgumentParser):
@@ -99,9 +142,32 @@ def _command_of(argv):
 
 
 def main(argv=None) -> int:
-    """Run the command line with ``argv`` (default ``sys.argv[1:]``); return the exit status."""
+    """Run the command line with ``argv`` (default ``sys.argv[1:]``); return the exit status.
+
+    Ctrl-C at any moment (while the command's modules are imported, before or after a study's
+    executor exists) ends with one line ``... interrupted`` on stderr and status 130; a
+    running study says in that line what it kept (:mod:`bumpsim.studies.run`).
+    """
+    # the handler first, before the command's heavy imports; in the main thread only (signal
+    # handlers live there), and the caller's put back on return (in-process use)
+    in_main = threading.current_thread() is threading.main_thread()
+    old = signal.getsignal(signal.SIGINT) if in_main else None
+    try:
+        if in_main:
+            signal.signal(signal.SIGINT, _interrupt)
+        return _main(argv)
+    except KeyboardInterrupt:      # between the handlers below, or while reporting
+        print(f"{_COMMAND[0]}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:
+        if in_main and signal.getsignal(signal.SIGINT) is _interrupt:
+            signal.signal(signal.SIGINT, old)
+
+
+def _main(argv):
     argv = sys.argv[1:] if argv is None else list(argv)
     command = _command_of(argv)
+    _COMMAND[0] = f"bumpsim {command}" if command else "bumpsim"
     try:
         # only the named command's module is imported: `bumpsim --help` stays light
         parser = build_parser([command] if command else [])
@@ -110,7 +176,7 @@ def main(argv=None) -> int:
         return exc.code if isinstance(exc.code, int) else EXIT_INPUT
     except KeyboardInterrupt:
         print("bumpsim: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     if getattr(args, "func", None) is None:
         parser.print_help(sys.stderr)
         return EXIT_INPUT
@@ -121,7 +187,7 @@ def main(argv=None) -> int:
         return EXIT_INPUT
     except KeyboardInterrupt:
         print(f"bumpsim {args.command}: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     except MemoryError:            # the last resort: the resource guard should have refused
         print(f"bumpsim {args.command}: error: out of memory; the run needs more memory than "
               f"this machine can give (docs/reliability.md: the resource guard)",
