@@ -349,6 +349,35 @@ def _paired(rows, vary, a, b, metric, strict=True):
         else float("nan")
 
 
+def _pct(fraction, spec=".0%") -> str:
+    """A fraction in words for the evidence: ``"83%"``, or ``"an undefined share"``."""
+    return format(fraction, spec) if np.isfinite(fraction) else "an undefined share"
+
+
+def _times(ratio) -> str:
+    """A median ratio for the evidence: ``"1.23"``, or ``"undefined"`` (no finite ratio, e.g.
+    every value of the second member zero)."""
+    return f"{ratio:.2f}" if np.isfinite(ratio) else "undefined"
+
+
+def _not_tested(claim, source, reason) -> dict:
+    """A claim the runs cannot test, the reason in words."""
+    return {"claim": claim, "source": source, "verdict": "not tested", "numbers": {},
+            "evidence": reason}
+
+
+def _json_numbers(claim) -> dict:
+    """``claim`` with every non-finite number replaced by None (JSON null): an undefined
+    share or ratio, whose reason the evidence states."""
+    def clean(v):
+        if isinstance(v, (float, np.floating)):
+            return float(v) if np.isfinite(v) else None
+        if isinstance(v, np.integer):
+            return int(v)
+        return v
+    return {**claim, "numbers": {k: clean(v) for k, v in claim["numbers"].items()}}
+
+
 def _combine(verdicts) -> str:
     if all(v == "confirmed" for v in verdicts):
         return "confirmed"
@@ -375,52 +404,68 @@ def evaluate_claims(axle_rows: pd.DataFrame, segments: pd.DataFrame) -> list:
     """
     out = []
     speeds = sorted(axle_rows.speed_kmh.unique())
+    levels = set(axle_rows.roughness)
+    names = set(axle_rows.vehicle)
 
     # 1. rougher roads give more irregular contact forces (paper section 7, figures 5-6)
-    n1, f1, r1 = _paired(axle_rows, "roughness", "average-principal", "very-good-principal",
-                         "dlc_rough")
-    n1b, f1b, r1b = _paired(axle_rows, "roughness", "average-principal", "very-good-principal",
-                            "dlc_bump")
-    v = _combine([_verdict(f1), _verdict(f1b)])
-    out.append({"claim": "Rougher roads give more irregular contact forces",
-                "source": "section 7, figures 5-6", "verdict": v,
-                "numbers": {"pairs": n1, "frac_rough": f1, "ratio_rough": r1,
-                            "frac_bump": f1b, "ratio_bump": r1b},
-                "evidence": (f"dynamic load coefficient std(Fc)/Fst on the rough section is "
-                             f"larger on the average road in {f1:.0%} of {n1} paired runs "
-                             f"(median ratio {r1:.2f}); over the 6 m after the bump in "
-                             f"{f1b:.0%} (median ratio {r1b:.2f})")})
+    claim, source = "Rougher roads give more irregular contact forces", "section 7, figures 5-6"
+    if not {"average-principal", "very-good-principal"} <= levels:
+        out.append(_not_tested(claim, source, "it compares the average-principal with the "
+                               "very-good-principal road, and only "
+                               f"{', '.join(sorted(levels))} was run"))
+    else:
+        n1, f1, r1 = _paired(axle_rows, "roughness", "average-principal",
+                             "very-good-principal", "dlc_rough")
+        n1b, f1b, r1b = _paired(axle_rows, "roughness", "average-principal",
+                                "very-good-principal", "dlc_bump")
+        v = _combine([_verdict(f1), _verdict(f1b)])
+        out.append({"claim": claim, "source": source, "verdict": v,
+                    "numbers": {"pairs": n1, "frac_rough": f1, "ratio_rough": r1,
+                                "frac_bump": f1b, "ratio_bump": r1b},
+                    "evidence": (f"dynamic load coefficient std(Fc)/Fst on the rough section "
+                                 f"is larger on the average road in {_pct(f1)} of {n1} paired "
+                                 f"runs (median ratio {_times(r1)}); over the 6 m after the "
+                                 f"bump in {_pct(f1b)} (median ratio {_times(r1b)})")})
 
     # 2. the car's tyre trajectory is more disturbed than the truck's (figure 7, front axles);
     # judged on the relative load fluctuation std(Fc)/Fst (the tyre deflection about its static
     # value, relative to the static deflection), axle by axle
-    front = axle_rows[axle_rows.axle == "front"]
-    rear = axle_rows[axle_rows.axle == "rear"]
-    n2, f2, r2 = _paired(front, "vehicle", "passenger-car", "heavy-truck", "dlc_rough")
-    n2r, f2r, r2r = _paired(rear, "vehicle", "passenger-car", "heavy-truck", "dlc_rough")
-    _, f2b, r2b = _paired(axle_rows, "vehicle", "passenger-car", "heavy-truck",
-                          "tyre_rms_rough_m")
-    _, f2c, _ = _paired(axle_rows, "vehicle", "passenger-car", "heavy-truck",
-                        "airborne_length_m", strict=False)
-    v = _combine([_verdict(f2), _verdict(f2r)])
-    defl = _static_deflection_ratio(axle_rows)
-    out.append({"claim": "The car's tyre trajectory is more disturbed than the truck's",
-                "source": "section 7, figure 7", "verdict": v,
-                "numbers": {"pairs_front": n2, "frac_dlc_front": f2, "ratio_dlc_front": r2,
-                            "pairs_rear": n2r, "frac_dlc_rear": f2r, "ratio_dlc_rear": r2r,
-                            "frac_tyre_rms": f2b, "ratio_tyre_rms": r2b,
-                            "frac_airborne_ge": f2c},
-                "evidence": (f"car vs truck on the same road at the same speed: std(Fc)/Fst on "
-                             f"the rough section larger for the car's front axle in {f2:.0%} of "
-                             f"{n2} pairs (median ratio {r2:.2f}), for its rear axle in "
-                             f"{f2r:.0%} of {n2r} (median ratio {r2r:.2f}); in absolute terms "
-                             f"the RMS of the wheel about the road z - Z is larger for the car "
-                             f"in only {f2b:.0%} (median ratio {r2b:.2f}; the truck's static "
-                             f"tyre deflection Fst/Kt is {defl[0]:.1f} (front) and {defl[1]:.1f} "
-                             f"(rear) times the car's); total airborne length of the car at "
-                             f"least the truck's in {f2c:.0%}")})
+    claim, source = "The car's tyre trajectory is more disturbed than the truck's", \
+        "section 7, figure 7"
+    if not {"passenger-car", "heavy-truck"} <= names:
+        out.append(_not_tested(claim, source, "it compares the passenger car with the heavy "
+                               f"truck on the same roads, and only {', '.join(sorted(names))} "
+                               "was run"))
+    else:
+        front = axle_rows[axle_rows.axle == "front"]
+        rear = axle_rows[axle_rows.axle == "rear"]
+        n2, f2, r2 = _paired(front, "vehicle", "passenger-car", "heavy-truck", "dlc_rough")
+        n2r, f2r, r2r = _paired(rear, "vehicle", "passenger-car", "heavy-truck", "dlc_rough")
+        _, f2b, r2b = _paired(axle_rows, "vehicle", "passenger-car", "heavy-truck",
+                              "tyre_rms_rough_m")
+        _, f2c, _ = _paired(axle_rows, "vehicle", "passenger-car", "heavy-truck",
+                            "airborne_length_m", strict=False)
+        v = _combine([_verdict(f2), _verdict(f2r)])
+        defl = _static_deflection_ratio(axle_rows)
+        out.append({"claim": claim, "source": source, "verdict": v,
+                    "numbers": {"pairs_front": n2, "frac_dlc_front": f2, "ratio_dlc_front": r2,
+                                "pairs_rear": n2r, "frac_dlc_rear": f2r,
+                                "ratio_dlc_rear": r2r, "frac_tyre_rms": f2b,
+                                "ratio_tyre_rms": r2b, "frac_airborne_ge": f2c},
+                    "evidence": (f"car vs truck on the same road at the same speed: "
+                                 f"std(Fc)/Fst on the rough section larger for the car's front "
+                                 f"axle in {_pct(f2)} of {n2} pairs (median ratio "
+                                 f"{_times(r2)}), for its rear axle in {_pct(f2r)} of {n2r} "
+                                 f"(median ratio {_times(r2r)}); in absolute terms the RMS of "
+                                 f"the wheel about the road z - Z is larger for the car in only "
+                                 f"{_pct(f2b)} (median ratio {_times(r2b)}; the truck's static "
+                                 f"tyre deflection Fst/Kt is {defl[0]:.1f} (front) and "
+                                 f"{defl[1]:.1f} (rear) times the car's); total airborne length "
+                                 f"of the car at least the truck's in {_pct(f2c)}")})
 
     # 3. higher speed gives larger load oscillations and more detachment zones (figures 9-10)
+    claim, source = ("Higher speed gives larger load oscillations and more detachment zones",
+                     "section 7, figures 9-10")
     if len(speeds) >= 2:
         lo_s, hi_s = speeds[0], speeds[-1]
         n3, f3, r3 = _paired(axle_rows, "speed_kmh", hi_s, lo_s, "dlc_bump")
@@ -431,50 +476,59 @@ def evaluate_claims(axle_rows: pd.DataFrame, segments: pd.DataFrame) -> list:
                               strict=True)
         mono = _monotone_fraction(axle_rows, "dlc_bump")
         v = _combine([_verdict(f3), _verdict(f3c)])
-        out.append({"claim": "Higher speed gives larger load oscillations and more detachment "
-                             "zones", "source": "section 7, figures 9-10", "verdict": v,
+        out.append({"claim": claim, "source": source, "verdict": v,
                     "numbers": {"pairs": n3, "frac_dlc": f3, "ratio_dlc": r3,
                                 "frac_field3_ge": f3b, "frac_field3_gt": f3c,
                                 "frac_liftoffs_gt": f3d, "frac_airborne_gt": f3e,
                                 "frac_monotone": mono},
-                    "evidence": (f"{hi_s:g} vs {lo_s:g} km/h ({n3} pairs): std(Fc)/Fst over the "
-                                 f"6 m after the bump larger at {hi_s:g} km/h in {f3:.0%} (median "
-                                 f"ratio {r3:.2f}; increasing over all speeds in {mono:.0%} of "
-                                 f"the road/axle series); more field-3 segments in {f3c:.0%} "
-                                 f"(at least as many in {f3b:.0%}); more lift-offs after the "
-                                 f"bump in only {f3d:.0%}, but a longer airborne length after "
-                                 f"the bump in {f3e:.0%}")})
+                    "evidence": (f"{hi_s:g} vs {lo_s:g} km/h ({n3} pairs): std(Fc)/Fst over "
+                                 f"the 6 m after the bump larger at {hi_s:g} km/h in "
+                                 f"{_pct(f3)} (median ratio {_times(r3)}; increasing over all "
+                                 f"speeds in {_pct(mono)} of the road/axle series); more "
+                                 f"field-3 segments in {_pct(f3c)} (at least as many in "
+                                 f"{_pct(f3b)}); more lift-offs after the bump in only "
+                                 f"{_pct(f3d)}, but a longer airborne length after the bump in "
+                                 f"{_pct(f3e)}")})
     else:
-        out.append({"claim": "Higher speed gives larger load oscillations and more detachment "
-                             "zones", "source": "section 7, figures 9-10", "verdict": "not tested",
-                    "numbers": {}, "evidence": "only one speed was run"})
+        out.append(_not_tested(claim, source, f"it compares speeds, and only {speeds[0]:g} "
+                               "km/h was run" if speeds else "no run"))
 
     # 4. without separation D stays under 20 % (section 6.1, figure 11)
+    claim, source = "Without separation D stays under 20 %", "section 6.1, figures 11-12"
     stay = segments[~segments.left_road]
-    f4 = float((stay.D_percent < THRESHOLDS[0]).mean()) if len(stay) else float("nan")
-    dmax4 = float(stay.D_percent.max()) if len(stay) else float("nan")
-    n_over = int((stay.D_percent >= THRESHOLDS[0]).sum())
-    out.append({"claim": "Without separation D stays under 20 %", "source": "section 6.1, "
-                "figures 11-12", "verdict": _verdict(f4, 0.99, 0.80),
-                "numbers": {"segments": int(len(stay)), "frac_under": f4, "max_D": dmax4,
-                            "n_at_or_over": n_over},
-                "evidence": (f"of {len(stay)} segments where the tyre never left the road, "
-                             f"{f4:.1%} have D < 20 % ({n_over} do not; the largest D without "
-                             f"separation is {dmax4:.1f} %)")})
+    if not len(stay):
+        out.append(_not_tested(claim, source, f"the tyre left the road in every one of the "
+                               f"{len(segments)} segments: none to test it on"))
+    else:
+        f4 = float((stay.D_percent < THRESHOLDS[0]).mean())
+        dmax4 = float(stay.D_percent.max())
+        n_over = int((stay.D_percent >= THRESHOLDS[0]).sum())
+        out.append({"claim": claim, "source": source, "verdict": _verdict(f4, 0.99, 0.80),
+                    "numbers": {"segments": int(len(stay)), "frac_under": f4, "max_D": dmax4,
+                                "n_at_or_over": n_over},
+                    "evidence": (f"of {len(stay)} segments where the tyre never left the road, "
+                                 f"{f4:.1%} have D < 20 % ({n_over} do not; the largest D "
+                                 f"without separation is {dmax4:.1f} %)")})
 
     # 5. above 60 % the tyre really leaves the road (section 6.1, figure 12)
+    claim, source = "Above 60 % the tyre really leaves the road", "section 6.1, figure 12"
     f3seg = segments[segments.field == 3]
-    f5 = float(f3seg.left_road.mean()) if len(f3seg) else float("nan")
     left = segments[segments.left_road]
-    f5b = float((left.field == 3).mean()) if len(left) else float("nan")
-    out.append({"claim": "Above 60 % the tyre really leaves the road", "source": "section 6.1, "
-                "figure 12", "verdict": _verdict(f5, 0.99, 0.80),
-                "numbers": {"segments_field3": int(len(f3seg)), "frac_left": f5,
-                            "segments_left": int(len(left)), "frac_left_in_field3": f5b},
-                "evidence": (f"of {len(f3seg)} segments with D > 60 %, the tyre left the road in "
-                             f"{f5:.1%}; conversely, of {len(left)} segments where the tyre "
-                             f"left the road, {f5b:.1%} are in field 3")})
-    return out
+    if not len(f3seg):
+        out.append(_not_tested(claim, source, f"no segment of the {len(segments)} reached "
+                               f"D > 60 % (field 3)" + (f"; the tyre left the road in "
+                                                         f"{len(left)} of them" if len(left)
+                                                         else "; the tyre never left the road")))
+    else:
+        f5 = float(f3seg.left_road.mean())
+        f5b = float((left.field == 3).mean()) if len(left) else float("nan")
+        out.append({"claim": claim, "source": source, "verdict": _verdict(f5, 0.99, 0.80),
+                    "numbers": {"segments_field3": int(len(f3seg)), "frac_left": f5,
+                                "segments_left": int(len(left)), "frac_left_in_field3": f5b},
+                    "evidence": (f"of {len(f3seg)} segments with D > 60 %, the tyre left the "
+                                 f"road in {f5:.1%}; conversely, of {len(left)} segments where "
+                                 f"the tyre left the road, {_pct(f5b, '.1%')} are in field 3")})
+    return [_json_numbers(c) for c in out]
 
 
 def _static_deflection_ratio(rows):

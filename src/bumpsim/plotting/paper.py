@@ -361,9 +361,14 @@ def paper_figures(results, cases, *, x_b, segments=None) -> dict:
         for ax in axes[:-1, 0]:
             ax.set_xlabel("")
         save(fig, "fig11_deficit_vs_distance.png")
+    sels = []
     if segments is not None and segments.seed.nunique() > 1:
+        # only the vehicle/roughness pairs run at 60 km/h: no empty curve, no empty figure
         sels = [({"vehicle": v, "speed_kmh": 60.0, "roughness": r, "axle": "front"},
-                 f"{v}, {r.replace('-principal', '')}") for v in (CAR, TR) for r in (VG, AV)]
+                 f"{v}, {r.replace('-principal', '')}") for v in (CAR, TR) for r in (VG, AV)
+                if ((segments.vehicle == v) & (segments.speed_kmh == 60.0)
+                    & (segments.roughness == r)).any()]
+    if sels:
         fig, _ = paper_deficit_spread_plot(
             segments, sels, x_b=x_b,
             title="Front axle at 60 km/h: D(%) over road realisations (band: 5-95 %)")
