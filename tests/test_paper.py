@@ -241,12 +241,13 @@ def test_claims_written_with_verdicts(run_dir):
 
 
 # ----------------------------------------------------------------------------- verdict logic
-def _rows(metric_fn):
+def _rows(metric_fn, vehicles=("passenger-car", "heavy-truck"), speeds=(35.0, 60.0, 100.0),
+          levels=("very-good-principal", "average-principal"), seeds=range(4)):
     rows = []
-    for v in ("passenger-car", "heavy-truck"):
-        for s in (35.0, 60.0, 100.0):
-            for r in ("very-good-principal", "average-principal"):
-                for k in range(4):
+    for v in vehicles:
+        for s in speeds:
+            for r in levels:
+                for k in seeds:
                     for axle in ("front", "rear"):
                         base = {"vehicle": v, "speed_kmh": s, "roughness": r, "seed": k,
                                 "axle": axle}

@@ -11,23 +11,14 @@ import pytest
 from bumpsim.cli import main
 from bumpsim.paper import evaluate_claims
 
-from test_paper import _metrics, _segments
+from test_paper import _metrics, _rows as paper_rows, _segments
 
 CAR, TRUCK = "passenger-car", "heavy-truck"
 VG, AV = "very-good-principal", "average-principal"
 
 
-def _rows(vehicles, speeds, seeds=(0, 1, 2, 3), levels=(VG, AV)):
-    rows = []
-    for v in vehicles:
-        for s in speeds:
-            for r in levels:
-                for k in seeds:
-                    for axle in ("front", "rear"):
-                        base = {"vehicle": v, "speed_kmh": s, "roughness": r, "seed": k,
-                                "axle": axle}
-                        rows.append(base | _metrics(base))
-    return pd.DataFrame(rows)
+def _rows(vehicles, speeds, levels=(VG, AV)):
+    return paper_rows(_metrics, vehicles, speeds, levels)
 
 
 def _finite_or_null(obj):

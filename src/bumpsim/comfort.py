@@ -499,6 +499,20 @@ def body_point_accelerations(time, heave_acc, pitch_acc, A, B) -> dict:
     return {"time_s": t, "cg": z2, "front": z2 + A * th2, "rear": z2 - B * th2}
 
 
+def _evaluation_rate(t, fs):
+    """The uniform rate [Hz] of an evaluation over the instants ``t`` [s]: ``fs`` if given,
+    else the reciprocal of the median positive time step."""
+    if t.size < 2:
+        raise InputError("need at least 2 samples")
+    if fs is None:
+        dt = np.diff(t)
+        dt = dt[dt > 0]
+        if dt.size == 0:
+            raise InputError("time must increase")
+        fs = 1.0 / float(np.median(dt))
+    return fs
+
+
 def body_comfort(time, heave_acc, pitch_acc, A, B, *, fs=None, kind="Wk", tau=1.0,
                  mtvv_method="linear", min_rate=4000.0) -> dict:
     """:func:`comfort_metrics` of the body at the CG and above the front and rear axle.
@@ -518,14 +532,7 @@ def body_comfort(time, heave_acc, pitch_acc, A, B, *, fs=None, kind="Wk", tau=1.
     """
     pts = body_point_accelerations(time, heave_acc, pitch_acc, A, B)
     t = pts["time_s"]
-    if t.size < 2:
-        raise InputError("need at least 2 samples")
-    if fs is None:
-        dt = np.diff(t)
-        dt = dt[dt > 0]
-        if dt.size == 0:
-            raise InputError("time must increase")
-        fs = 1.0 / float(np.median(dt))
+    fs = _evaluation_rate(t, fs)
     out = {}
     stacked = np.column_stack([pts["cg"], pts["front"], pts["rear"]])
     _, uni = resample_uniform(t, stacked, fs)
@@ -568,14 +575,7 @@ def seat_comfort(time, heave_acc, pitch_acc, roll_acc, seat_x, seat_y, *, fs=Non
     x, y = float(seat_x), float(seat_y)
     if not (math.isfinite(x) and math.isfinite(y)):
         raise InputError(f"seat position must be finite [m], got {seat_x!r}, {seat_y!r}")
-    if t.size < 2:
-        raise InputError("need at least 2 samples")
-    if fs is None:
-        dt = np.diff(t)
-        dt = dt[dt > 0]
-        if dt.size == 0:
-            raise InputError("time must increase")
-        fs = 1.0 / float(np.median(dt))
+    fs = _evaluation_rate(t, fs)
     acc = parts[0] + x * parts[1] + y * parts[2]
     _, uni = resample_uniform(t, acc, fs)
     out = comfort_metrics(uni, fs, kind, tau=tau, mtvv_method=mtvv_method, min_rate=min_rate)

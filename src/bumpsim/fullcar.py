@@ -31,7 +31,8 @@ import numpy as np
 from ._checks import parameter
 from .errors import InputError
 from .system import MechanicalSystem, PointTyre, SuspensionElement
-from .vehicles import GRAVITY, PRESETS as HALF_PRESETS, Vehicle
+from .vehicles import (GRAVITY, PRESETS as HALF_PRESETS, Vehicle, build_vehicle,
+                       check_parameters, check_stops, preset_of, vehicle_arguments)
 
 __all__ = ["FullCar", "full_car", "full_car_preset", "FULL_CAR_PRESETS", "FULL_CAR_SYMBOLS",
            "FULL_CAR_OPTIONAL", "CORNERS", "COORDINATES"]
@@ -193,21 +194,12 @@ class FullCar:
     name: str = "full-car"
 
     def __post_init__(self):
-        for sym, (desc, unit, zero_ok) in FULL_CAR_SYMBOLS.items():
-            v = parameter(f"vehicle parameter {sym} ({desc})", getattr(self, sym), unit, zero_ok)
-            object.__setattr__(self, sym, v)
+        check_parameters(self, FULL_CAR_SYMBOLS)
         for sym in FULL_CAR_OPTIONAL:
             object.__setattr__(self, sym, _check_optional(sym, getattr(self, sym)))
-        for x in ("f", "r"):
-            for kind in ("bump", "rebound"):
-                c = getattr(self, f"{kind}_clearance_{x}")
-                k = getattr(self, f"{kind}_stiffness_{x}")
-                if math.isfinite(c) != (k > 0):
-                    given, missing = ((f"{kind}_clearance_{x}", f"{kind}_stiffness_{x}")
-                                      if math.isfinite(c) else
-                                      (f"{kind}_stiffness_{x}", f"{kind}_clearance_{x}"))
-                    raise InputError(f"vehicle parameter {given} needs {missing} (a stop has "
-                                     f"both a clearance [m] and a stiffness [N/m])")
+        # an absent stop: infinite clearance, zero stiffness
+        check_stops(self, ("_f", "_r"), has_clearance=math.isfinite,
+                    has_stiffness=lambda k: k > 0)
         if not isinstance(self.name, str):
             raise InputError(f"vehicle name must be a string, got {self.name!r}")
 
@@ -418,23 +410,9 @@ class FullCar:
         model = data.pop("model", "full-car")
         if model != "full-car":
             raise InputError(f"{source}: model {model!r} is not a full car")
-        known = set(FULL_CAR_SYMBOLS) | set(FULL_CAR_OPTIONAL) | {"name"}
-        unknown = [k for k in data if k not in known]
-        if unknown:
-            raise InputError(f"{source}: unknown key {unknown[0]!r} for a full car (expected "
-                             f"{', '.join(FULL_CAR_SYMBOLS)}; optional "
-                             f"{', '.join(FULL_CAR_OPTIONAL)}; and 'name')")
-        missing = [k for k in FULL_CAR_SYMBOLS if k not in data]
-        if missing:
-            desc, unit, _ = FULL_CAR_SYMBOLS[missing[0]]
-            raise InputError(f"{source}: missing key {missing[0]!r} ({desc} [{unit}])")
-        name = data.pop("name", "full-car")
-        if not isinstance(name, str):
-            raise InputError(f"{source}: key 'name' must be a string, got {name!r}")
-        try:
-            return cls(**data, name=name)
-        except InputError as exc:
-            raise InputError(f"{source}: {exc}") from None
+        return build_vehicle(cls, vehicle_arguments(
+            data, FULL_CAR_SYMBOLS, FULL_CAR_OPTIONAL, source=source, default_name="full-car",
+            model="full car"), source=source)
 
     def describe(self) -> str:
         """A listing: symbol, descriptive name, value, unit."""
@@ -577,8 +555,4 @@ def full_car_preset(name: str) -> FullCar:
     InputError
         For an unknown name, listing the known ones.
     """
-    try:
-        return FULL_CAR_PRESETS[name]
-    except KeyError:
-        raise InputError(f"unknown full-car preset {name!r}; known presets: "
-                         f"{', '.join(FULL_CAR_PRESETS)}") from None
+    return preset_of(FULL_CAR_PRESETS, name, "full-car")

@@ -56,6 +56,110 @@ OPTIONAL = {
 }
 
 
+# ------------------------------------------------------------------ parameter validation
+# one set of rules and one wording for every vehicle model (half car here, full car in
+# bumpsim.fullcar): symbol tables map a symbol to (descriptive name, unit, may be zero)
+def check_parameters(obj, symbols, *, skip_absent=False) -> None:
+    """Replace each parameter ``symbols`` names on the frozen dataclass ``obj`` by its checked
+    float (:func:`bumpsim._checks.parameter`: a number, finite, > 0 or >= 0 if it may be zero).
+
+    Parameters
+    ----------
+    obj : dataclass instance
+    symbols : dict
+        ``symbol -> (descriptive name, unit, may be zero)``.
+    skip_absent : bool
+        Leave a parameter that is None (an optional one not given) as it is.
+    """
+    for sym, (desc, unit, zero_ok) in symbols.items():
+        value = getattr(obj, sym)
+        if skip_absent and value is None:
+            continue
+        object.__setattr__(obj, sym, parameter(f"vehicle parameter {sym} ({desc})", value, unit,
+                                               zero_ok))
+
+
+def check_stops(obj, suffixes, *, has_clearance, has_stiffness) -> None:
+    """A suspension stop has both a clearance [m] and a stiffness [N/m], or neither.
+
+    Parameters
+    ----------
+    obj : dataclass instance
+        With the attributes ``bump_clearance<s>``, ``bump_stiffness<s>``,
+        ``rebound_clearance<s>``, ``rebound_stiffness<s>`` for each suffix ``s``.
+    suffixes : iterable of str
+        ``("1", "2")`` (half car) or ``("_f", "_r")`` (full car).
+    has_clearance, has_stiffness : callable
+        Whether a value means "given" (the models mark an absent stop differently).
+
+    Raises
+    ------
+    InputError
+        Naming the key given and the key missing.
+    """
+    for n in suffixes:
+        for kind in ("bump", "rebound"):
+            ck, kk = f"{kind}_clearance{n}", f"{kind}_stiffness{n}"
+            c_given, k_given = has_clearance(getattr(obj, ck)), has_stiffness(getattr(obj, kk))
+            if c_given != k_given:
+                given, missing = (ck, kk) if c_given else (kk, ck)
+                raise InputError(f"vehicle parameter {given} needs {missing} as well (a "
+                                 f"{kind} stop has a clearance [m] and a stiffness [N/m])")
+
+
+def vehicle_arguments(data, required, optional, *, source, default_name, model="") -> dict:
+    """The keyword arguments of a vehicle class from a mapping (a TOML table), its keys checked.
+
+    Parameters
+    ----------
+    data : dict
+        Symbols -> values, an optional ``name``.
+    required, optional : dict
+        Symbol tables of the model's required and optional keys.
+    source : str
+        What the mapping came from (a file name), to start every message.
+    default_name : str
+        The name when ``data`` has none.
+    model : str, optional
+        The model in words for the message on an unknown key (e.g. ``"full car"``).
+
+    Raises
+    ------
+    InputError
+        Naming the first unknown or missing key (with its unit) or a name that is not a string.
+    """
+    unknown = [k for k in data if k not in required and k not in optional and k != "name"]
+    if unknown:
+        what = f" for a {model}" if model else ""
+        raise InputError(f"{source}: unknown key {unknown[0]!r}{what} (expected "
+                         f"{', '.join(required)}; optional {', '.join(optional)}; and 'name')")
+    missing = [k for k in required if k not in data]
+    if missing:
+        desc, unit, _ = required[missing[0]]
+        raise InputError(f"{source}: missing key {missing[0]!r} ({desc} [{unit}])")
+    name = data.get("name", default_name)
+    if not isinstance(name, str):
+        raise InputError(f"{source}: key 'name' must be a string, got {name!r}")
+    return {**data, "name": name}
+
+
+def build_vehicle(cls, arguments, *, source):
+    """``cls(**arguments)``, a parameter's error message prefixed with ``source``."""
+    try:
+        return cls(**arguments)
+    except InputError as exc:
+        raise InputError(f"{source}: {exc}") from None
+
+
+def preset_of(presets, name, what):
+    """``presets[name]``, or an InputError listing the known names (``what``: "vehicle")."""
+    try:
+        return presets[name]
+    except (KeyError, TypeError):
+        raise InputError(f"unknown {what} preset {name!r}; known presets: "
+                         f"{', '.join(presets)}") from None
+
+
 @dataclass(frozen=True)
 class Vehicle:
     """Half-car parameters with the paper's symbols (Table 1).
@@ -127,24 +231,10 @@ class Vehicle:
     h_cg: float | None = None
 
     def __post_init__(self):
-        for sym, (desc, unit, zero_ok) in SYMBOLS.items():
-            v = parameter(f"vehicle parameter {sym} ({desc})", getattr(self, sym), unit, zero_ok)
-            object.__setattr__(self, sym, v)
-        for sym, (desc, unit, zero_ok) in OPTIONAL.items():
-            if getattr(self, sym) is not None:
-                v = parameter(f"vehicle parameter {sym} ({desc})", getattr(self, sym), unit,
-                              zero_ok)
-                object.__setattr__(self, sym, v)
-        for kind in ("bump", "rebound"):
-            for n in "12":
-                c = getattr(self, f"{kind}_clearance{n}")
-                k = getattr(self, f"{kind}_stiffness{n}")
-                if (c is None) != (k is None):
-                    given, other = ((f"{kind}_clearance{n}", f"{kind}_stiffness{n}")
-                                    if k is None else
-                                    (f"{kind}_stiffness{n}", f"{kind}_clearance{n}"))
-                    raise InputError(f"vehicle parameter {given} needs {other} as well (a "
-                                     f"{kind} stop has a clearance [m] and a stiffness [N/m])")
+        check_parameters(self, SYMBOLS)
+        check_parameters(self, OPTIONAL, skip_absent=True)
+        given = (lambda v: v is not None)            # an absent stop: None
+        check_stops(self, "12", has_clearance=given, has_stiffness=given)
 
     # ------------------------------------------------------------------ derived quantities
     @property
@@ -263,23 +353,8 @@ class Vehicle:
         InputError
             Naming the first missing, unknown or bad key.
         """
-        unknown = [k for k in data if k not in SYMBOLS and k not in OPTIONAL and k != "name"]
-        if unknown:
-            raise InputError(f"{source}: unknown key {unknown[0]!r} (expected the Table 1 symbols "
-                             f"{', '.join(SYMBOLS)}, an optional 'name' and the optional "
-                             f"keys {', '.join(OPTIONAL)})")
-        missing = [k for k in SYMBOLS if k not in data]
-        if missing:
-            raise InputError(f"{source}: missing key {missing[0]!r} "
-                             f"({SYMBOLS[missing[0]][0]} [{SYMBOLS[missing[0]][1]}])")
-        name = data.get("name", "vehicle")
-        if not isinstance(name, str):
-            raise InputError(f"{source}: key 'name' must be a string, got {name!r}")
-        try:
-            return cls(**{k: data[k] for k in SYMBOLS}, name=name,
-                       **{k: data[k] for k in OPTIONAL if k in data})
-        except InputError as exc:
-            raise InputError(f"{source}: {exc}") from None
+        return build_vehicle(cls, vehicle_arguments(data, SYMBOLS, OPTIONAL, source=source,
+                                                    default_name="vehicle"), source=source)
 
     def describe(self) -> str:
         """A Table-1 style listing: symbol, descriptive name, value, unit."""
@@ -322,8 +397,4 @@ def vehicle_preset(name: str) -> Vehicle:
     InputError
         For an unknown name, listing the known ones.
     """
-    try:
-        return PRESETS[name]
-    except KeyError:
-        raise InputError(f"unknown vehicle preset {name!r}; known presets: "
-                         f"{', '.join(PRESETS)}") from None
+    return preset_of(PRESETS, name, "vehicle")
