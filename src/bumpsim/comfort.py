@@ -468,17 +468,6 @@ def resample_uniform(time, values, fs):
     return tu, np.column_stack([np.interp(tu, t, v[:, j]) for j in range(v.shape[1])])
 
 
-def _default_rate(t) -> float:
-    """The reciprocal of the median positive time step of ``t`` [Hz]."""
-    if t.size < 2:
-        raise InputError("need at least 2 samples")
-    dt = np.diff(t)
-    dt = dt[dt > 0]
-    if dt.size == 0:
-        raise InputError("time must increase")
-    return 1.0 / float(np.median(dt))
-
-
 def body_point_accelerations(time, heave_acc, pitch_acc, A, B) -> dict:
     """Vertical accelerations of the rigid body at the CG and above each axle.
 
@@ -509,6 +498,20 @@ def body_point_accelerations(time, heave_acc, pitch_acc, A, B) -> dict:
     if not (A > 0 and B > 0 and math.isfinite(A) and math.isfinite(B)):
         raise InputError(f"A and B must be finite and > 0 [m], got {A!r}, {B!r}")
     return {"time_s": t, "cg": z2, "front": z2 + A * th2, "rear": z2 - B * th2}
+
+
+def _evaluation_rate(t, fs):
+    """The uniform rate [Hz] of an evaluation over the instants ``t`` [s]: ``fs`` if given,
+    else the reciprocal of the median positive time step."""
+    if t.size < 2:
+        raise InputError("need at least 2 samples")
+    if fs is None:
+        dt = np.diff(t)
+        dt = dt[dt > 0]
+        if dt.size == 0:
+            raise InputError("time must increase")
+        fs = 1.0 / float(np.median(dt))
+    return fs
 
 
 def body_comfort(time, heave_acc, pitch_acc, A, B, *, fs=None, kind="Wk", tau=1.0,
@@ -559,8 +562,7 @@ def point_comfort(time, accelerations, *, fs=None, kind="Wk", tau=1.0, mtvv_meth
     cols = [np.asarray(accelerations[k], dtype=float) for k in names]
     if t.ndim != 1 or not names or any(c.shape != t.shape for c in cols):
         raise InputError("time and every acceleration must be 1-D arrays of equal length")
-    if fs is None:
-        fs = _default_rate(t)
+    fs = _evaluation_rate(t, fs)
     _, uni = resample_uniform(t, np.column_stack(cols), fs)
     return {k: comfort_metrics(uni[:, j], fs, kind, tau=tau, mtvv_method=mtvv_method,
                                min_rate=min_rate) for j, k in enumerate(names)}
