@@ -67,3 +67,71 @@ def test_cli_refuses_bad_options_before_listening(argv, message, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
+
+
+# ---- full cars -----------------------------------------------------------------------------
+def _independent_wheel_D(case, wheel):
+    """The worst D(%) [%] of one wheel of a full-car ``case``, from the public API alone: the
+    two-track road of SPEC-vehicles V2 (own left and right roughness, the obstacle seen by the
+    wheel lines it covers) and ``bumpsim.simulate`` with the lateral offset."""
+    from bumpsim.road import obstacle_preset, synthesize_two_track
+    car = bumpsim.full_car_preset(case.vehicle)
+    ob = obstacle_preset(case.obstacle, case.obstacle_at)
+    road = synthesize_two_track(case.roughness, case.road_length, 0.05, case.seed,
+                                obstacles=[ob])
+    result = bumpsim.simulate(car, road, case.speed_kmh / 3.6, dt=case.dt,
+                              lateral_offset=case.lateral_offset)
+    covered = max(6.0, float(ob.length) + 4.8)     # the window rule of docs/model.md
+    d = result.deficit(case.obstacle_at, covered_length=covered)
+    return float(d[d.axle == wheel].D_percent.max())
+
+
+FULL = [("passenger-car-full", "cushion", 0.0), ("passenger-car-full", "cushion", 0.6),
+        ("heavy-truck-full", "it-50", -0.3)]
+
+
+@pytest.mark.parametrize("vehicle, obstacle, offset", FULL,
+                         ids=["car-cushion-centred", "car-cushion-offset", "truck-hump"])
+def test_full_car_case_gives_what_simulate_gives_for_each_wheel(vehicle, obstacle, offset):
+    case = ExploreCase(vehicle=vehicle, obstacle=obstacle, speed_kmh=30.0, comfort="off",
+                       lateral_offset=offset)
+    result, summary, _ = run_case(case)
+    assert result.tyre_names == ("fl", "fr", "rl", "rr")
+    assert summary["lateral_offset_m"] == offset
+    worst = worst_deficit(summary)
+    for wheel in ("fl", "fr", "rl", "rr"):
+        # the same computation by another route: equal to rounding
+        assert worst[wheel][0] == pytest.approx(_independent_wheel_D(case, wheel), rel=1e-12)
+
+
+def test_lateral_offset_moves_a_wheel_off_the_cushion():
+    """Physical property (SPEC-vehicles V2): centred, both front wheels of the car ride over
+    the 1.70 m cushion; 0.95 m to the left, the left wheels (at 0.95 + 0.69 m) pass beside it
+    on a flat road and are far less unloaded than the right ones, which still cross it."""
+    base = dict(vehicle="passenger-car-full", obstacle="cushion", speed_kmh=30.0,
+                roughness="none", comfort="off")
+    centred = worst_deficit(run_case(ExploreCase(**base))[1])
+    offset = worst_deficit(run_case(ExploreCase(**base, lateral_offset=0.95))[1])
+    assert centred["fl"][0] == pytest.approx(centred["fr"][0], rel=1e-9)   # symmetric car
+    assert offset["fr"][0] > 20.0 and offset["fl"][0] < 0.5 * offset["fr"][0]
+
+
+def test_road_length_choice_keeps_the_obstacle_and_its_result():
+    """A longer road adds road after the window: the D(%) of the obstacle is unchanged up to
+    the different roughness realisation of a longer synthesis, on a flat road exactly."""
+    short = run_case(ExploreCase(roughness="none", road_length=60.0, comfort="off"))
+    long = run_case(ExploreCase(roughness="none", road_length=150.0, comfort="off"))
+    assert long[0].timeseries.x_front_m.max() > 140.0 > short[0].timeseries.x_front_m.max()
+    a, b = worst_deficit(short[1]), worst_deficit(long[1])
+    for axle in ("front", "rear"):
+        assert a[axle][0] == pytest.approx(b[axle][0], rel=1e-9, abs=1e-9)  # round-off
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"lateral_offset": 0.5}, "full car"),
+    ({"vehicle": "passenger-car-full", "contact": "footprint"}, "half car only"),
+    ({"vehicle": "passenger-car-full", "lateral_offset": float("nan")}, "finite")],
+    ids=["offset-on-a-half-car", "contact-on-a-full-car", "nan-offset"])
+def test_full_car_inputs_refused_in_words(change, message):
+    with pytest.raises(InputError, match=message):
+        run_case(dataclasses.replace(ExploreCase(), **change))

@@ -627,7 +627,8 @@ class CrossingResult:
                 for i, ty in enumerate(self.system.tyres)}
 
     # ------------------------------------------------------------------ summaries
-    def summary(self, obstacle_start=None, *, comfort=True, **deficit_options) -> dict:
+    def summary(self, obstacle_start=None, *, comfort=True, road_load=True,
+                **deficit_options) -> dict:
         """The ``summary.json`` content of SPEC 8, plus road-load and (``comfort=True``) ISO 2631
         comfort metrics; ``stop_contacts`` when the vehicle has stops (SPEC-vehicles V3) and
         ``speed_profile`` when the run follows one.
@@ -638,6 +639,8 @@ class CrossingResult:
             ``x_b`` [m] for D(%); default the profile's first obstacle (no D(%) without one).
         comfort : bool
             Include the ISO 2631-1 metrics (a few milliseconds more).
+        road_load : bool
+            Include the road-load metrics per tyre (:meth:`road_load`).
         **deficit_options
             ``segment_length``, ``covered_length``, ``thresholds`` of :meth:`deficit`.
         """
@@ -678,7 +681,8 @@ class CrossingResult:
                 for r in self.stop_contacts.itertuples()]
         if self.speed_profile is not None:
             out["speed_profile"] = self.speed_profile.describe()
-        out["road_load"] = self.road_load()
+        if road_load:
+            out["road_load"] = self.road_load()
         if comfort:
             out["comfort"] = self.comfort()
         out["deficit"] = {"segment_length_m": deficit_options.get("segment_length", 0.40),
