@@ -135,3 +135,17 @@ def test_road_length_choice_keeps_the_obstacle_and_its_result():
 def test_full_car_inputs_refused_in_words(change, message):
     with pytest.raises(InputError, match=message):
         run_case(dataclasses.replace(ExploreCase(), **change))
+
+
+@pytest.mark.parametrize("vehicle, point", [("passenger-car", "cg"),
+                                            ("passenger-car-full", "seat")],
+                         ids=["half-car-cg", "full-car-seat"])
+def test_comfort_shown_equals_the_crossings_comfort(vehicle, point):
+    """The page evaluates the comfort only where it shows it: the same numbers as
+    CrossingResult.comfort() at that point, to the last bit (the same record, the same rate)."""
+    result, summary, _ = run_case(ExploreCase(vehicle=vehicle, speed_kmh=30.0))
+    assert list(summary["comfort"]) == [point] and "road_load" not in summary
+    ref = result.comfort()[point]
+    assert set(summary["comfort"][point]) <= set(ref)
+    for key, value in summary["comfort"][point].items():
+        assert value == ref[key], key
