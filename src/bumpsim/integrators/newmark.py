@@ -844,6 +844,28 @@ def kinematics_arrays(speed, x_start):
     return False, float(speed.speed_at(x_start)), t, x, v, k, a, p0
 
 
+def _output_arrays(rows, n, nt, ne):
+    """The output rows of one :meth:`NewmarkRun.advance` call, carved from one block.
+
+    One large allocation instead of ten: numpy backs it with transparent huge pages, so
+    first writing it costs a few page faults instead of one per 4 kB page (about half the
+    time of a 200 m crossing went into those faults). ``(T, Q, QD, QDD, ZR, SR, FC, CT, ES,
+    SW)``, each C-contiguous.
+    """
+    layout = ((None, np.float64), (n, np.float64), (n, np.float64), (n, np.float64),
+              (nt, np.float64), (nt, np.float64), (nt, np.float64), (nt, np.int8),
+              (ne, np.int8), (None, np.bool_))
+    sizes = [rows * (1 if w is None else w) * np.dtype(d).itemsize for w, d in layout]
+    block = np.empty(sum(sizes), dtype=np.uint8)
+    out = []
+    pos = 0
+    for (w, dtype), size in zip(layout, sizes):
+        a = block[pos:pos + size].view(dtype)
+        out.append(a if w is None else a.reshape(rows, w))
+        pos += size
+    return tuple(out)
+
+
 class NewmarkRun:
     """One crossing integrated by Newmark's method with located switches, in as many calls of
     :meth:`advance` as wanted (a long crossing is then never held whole in memory).
@@ -958,10 +980,7 @@ class NewmarkRun:
         cap = int(event_capacity)
         while True:
             rows = t_grid.shape[0] + cap
-            out = (np.empty(rows), np.empty((rows, n)), np.empty((rows, n)),
-                   np.empty((rows, n)), np.empty((rows, nt)), np.empty((rows, nt)),
-                   np.empty((rows, nt)), np.empty((rows, nt), dtype=np.int8),
-                   np.empty((rows, ne), dtype=np.int8), np.empty(rows, dtype=np.bool_))
+            out = _output_arrays(rows, n, nt, ne)
             ev_item = np.empty(cap, dtype=np.int64)
             ev_kind = np.empty(cap, dtype=np.int8)
             ev_row = np.empty(cap, dtype=np.int64)
