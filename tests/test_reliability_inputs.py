@@ -49,8 +49,12 @@ def machine_of_8_gb(monkeypatch):
 
 
 @pytest.mark.parametrize("extra, fragments", [
-    (["--speed", "0.1"], ["estimate:", "--speed 0.1 km/h over 200 m", "memory", "--force"]),
-    (["--speed", "60", "--length", "100000"], ["estimate:", "100000 m", "memory", "--force"]),
+    # held in memory (the exact integrator; Newmark streams such crossings in bounded memory,
+    # tests/test_stream.py)
+    (["--speed", "0.1", "--integrator", "exact"],
+     ["estimate:", "--speed 0.1 km/h over 200 m", "memory", "--force"]),
+    (["--speed", "60", "--length", "100000", "--integrator", "exact"],
+     ["estimate:", "100000 m", "memory", "--force"]),
     (["--speed", "60", "--segment-length", "1e-9", *ROAD], ["segments of 1e-09 m"]),
     (["--speed", "60", "--output-dt", "1e-12", *ROAD],
      ["estimate:", "--output-dt 1e-12", "output rows"]),

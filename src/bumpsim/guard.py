@@ -17,6 +17,13 @@ events; plots add about 130) over a fixed 200 MB (interpreter, numba, numpy, pan
 takes about 3.5 us in ``simulate`` (2.6 us at the study step of 1 ms, road synthesis included);
 the estimate is within 30 % of the measured peak for crossings of 0.1 to 6 million steps
 (below it for the smallest, where the fixed part dominates).
+
+A crossing of more than :data:`bumpsim.output.crossing.STREAM_STEPS` steps is streamed by
+``simulate`` (integrated and written in chunks): its memory does not grow with the road but
+with what is kept, ``BASE_MEMORY + STREAM_MEMORY (+ STREAM_PLOT_MEMORY) + WINDOW_ROW_MEMORY x
+rows of WINDOW_LENGTH per D(%) window + SAMPLE_MEMORY x road samples`` (measured by
+``benchmarks/bench_memory.py``: 415 MB for 5 km and 451 MB for 20 km with plots, estimated
+415 MB and 487 MB).
 """
 from __future__ import annotations
 
@@ -57,6 +64,10 @@ STEP_SECONDS = 3.5e-6        # [s / step] simulate at full resolution
 STUDY_STEP_SECONDS = 2.6e-6  # [s / step] a study crossing (dt 1 ms, synthesis included)
 PLOT_STEP_SECONDS = 5.5e-6   # [s / step] more when the plots are drawn
 START_SECONDS = 1.0          # [s] imports and kernel load
+STREAM_MEMORY = 130e6        # [bytes] a streamed crossing: one chunk, its table, scipy
+STREAM_PLOT_MEMORY = 60e6    # [bytes] more when its figures are drawn (one at a time)
+WINDOW_LENGTH = 25.0         # [m] road kept at full resolution per D(%) window and detail
+WINDOW_ROW_MEMORY = 80.0     # [bytes / row] a kept row (instants, coordinates, road, forces)
 
 
 class ResourceError(InputError):
@@ -218,7 +229,8 @@ def crossing_steps(length, speed, dt) -> float:
 
 
 def crossing_estimate(length, speed, dt, output_dt, *, plots=False, segments=0.0,
-                      samples=0.0, what="simulate", why=None) -> Estimate:
+                      samples=0.0, what="simulate", why=None, streamed=False,
+                      windows=0) -> Estimate:
     """Estimate of one crossing (``simulate``).
 
     Parameters
@@ -235,12 +247,24 @@ def crossing_estimate(length, speed, dt, output_dt, *, plots=False, segments=0.0
         D(%) segments over both axles [-].
     samples : float
         Road samples held (profile, synthesis) [-].
+    streamed : bool
+        The crossing is integrated and written in chunks (:func:`bumpsim.output.simulate_to`):
+        a fixed chunk's worth of rows, plus the rows kept per D(%) window, instead of
+        ``STEP_MEMORY`` per step and ``OUTPUT_ROW_MEMORY`` per output row.
+    windows : int
+        D(%) windows (obstacles) of a streamed crossing [-].
     """
     steps = crossing_steps(length, speed, dt)
     rows = crossing_steps(length, speed, output_dt)
-    per_step = STEP_MEMORY + (PLOT_STEP_MEMORY if plots else 0.0)
-    memory = (BASE_MEMORY + per_step * steps + OUTPUT_ROW_MEMORY * rows
-              + SEGMENT_MEMORY * segments + SAMPLE_MEMORY * samples)
+    if streamed:
+        kept = min(steps, crossing_steps(WINDOW_LENGTH, speed, dt))
+        memory = (BASE_MEMORY + STREAM_MEMORY + (STREAM_PLOT_MEMORY if plots else 0.0)
+                  + windows * WINDOW_ROW_MEMORY * kept
+                  + SEGMENT_MEMORY * segments + SAMPLE_MEMORY * samples)
+    else:
+        per_step = STEP_MEMORY + (PLOT_STEP_MEMORY if plots else 0.0)
+        memory = (BASE_MEMORY + per_step * steps + OUTPUT_ROW_MEMORY * rows
+                  + SEGMENT_MEMORY * segments + SAMPLE_MEMORY * samples)
     seconds = (START_SECONDS + (STEP_SECONDS + (PLOT_STEP_SECONDS if plots else 0.0)) * steps
                + 2e-6 * rows + 1e-5 * segments)
     return Estimate(what, steps, 1, rows, _finite(memory), _finite(OUTPUT_ROW_DISK * rows),

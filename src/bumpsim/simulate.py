@@ -8,7 +8,8 @@ import numpy as np
 import pandas as pd
 
 from . import metrics
-from ._checks import positive, run_grid, run_parameters, time_grid
+from ._checks import positive, run_parameters, time_grid
+from ._traces import ENVELOPE_BINS, envelope, node_span
 from .errors import InputError
 from .integrators import get_integrator
 from .road.profile import Profile, TwoTrackProfile, line_profile
@@ -58,6 +59,10 @@ def check_inputs(vehicle, profile, speed, dt=1e-4, output_dt=1e-3, beta=0.25, ga
     if profile.end - profile.start <= wheelbase:
         raise InputError(f"the profile ({profile.end - profile.start:g} m) is not longer than the wheelbase "
                          f"({wheelbase:g} m)")
+    duration = (profile.end - profile.start - wheelbase) / V
+    if not dt < duration:
+        raise InputError(f"the time step dt = {dt:g} s is not shorter than the crossing "
+                         f"({duration:.3g} s at the highest speed)")
     return V, dt, output_dt, beta, gamma
 
 
@@ -105,12 +110,81 @@ def simulate(vehicle: Vehicle, profile: Profile, speed: float, *, dt: float = 1e
     Returns
     -------
     CrossingResult
+        The whole crossing in memory: about 320 bytes per step for the half car (a 20 km
+        crossing at 60 km/h with dt = 1e-4 s holds 12 million steps, about 4 GB). For long
+        roads, :func:`bumpsim.output.simulate_to` integrates in chunks and writes the result
+        folder in bounded memory; :func:`bumpsim.stream.stream_crossing` gives the results
+        without the full histories.
 
     Raises
     ------
     InputError
         For a non-positive speed or step, a profile shorter than the wheelbase, or bad Newmark
         parameters.
+    """
+    run = prepare_run(vehicle, profile, speed, dt=dt, output_dt=output_dt, beta=beta,
+                      gamma=gamma, x_start=x_start, x_end=x_end, method=method,
+                      contact=contact, tyre=tyre, lateral_offset=lateral_offset)
+    raw = get_integrator(method)(run.system, [(r.x, r.z) for r in run.roads], run.kin,
+                                 time_grid(run.t_end, run.dt), run.x_start, run.q0, dt=run.dt,
+                                 beta=run.beta, gamma=run.gamma)
+    return CrossingResult(vehicle, run.profile, run.speed, run.dt, run.output_dt, run.beta,
+                          run.gamma, run.x_start, run.t_end, raw, **run.result_options())
+
+
+class RunSetup:
+    """The checked inputs of one crossing (:func:`prepare_run`): everything the integration
+    needs, and the options of the :class:`CrossingResult` built from it.
+
+    Attributes
+    ----------
+    profile : Profile
+        The road as the vehicle sees it.
+    speed : float
+        [m/s] (the start speed of a speed profile).
+    speed_profile : SpeedProfile or None
+    kin : float or SpeedProfile
+        The kinematics handed to the integrator.
+    dt, output_dt : float
+        [s].
+    beta, gamma : float
+        [-].
+    system : MechanicalSystem
+    roads : tuple of Profile
+        The road under each tyre.
+    x_start : float
+        Front-axle position at t = 0 [m].
+    t_end : float
+        Duration [s].
+    q0 : ndarray
+        Static equilibrium at the start [m, rad].
+    """
+
+    def __init__(self, **kw):
+        self.__dict__.update(kw)
+
+    def result_options(self) -> dict:
+        """Keywords of :class:`CrossingResult` besides the positional ones."""
+        return {"roads": self.roads, "contact_model": self.contact,
+                "method": self.method if isinstance(self.method, str) else self.method.__name__,
+                "system": self.system, "speed_profile": self.speed_profile,
+                "lateral_offset": self.lateral_offset}
+
+
+def prepare_run(vehicle, profile, speed, *, dt=1e-4, output_dt=1e-3, beta=0.25, gamma=0.5,
+                x_start=None, x_end=None, method="newmark", contact="point", tyre=None,
+                lateral_offset=0.0) -> RunSetup:
+    """Check the inputs of one crossing (as :func:`simulate`) and set it up: the grid's
+    duration, the roads under the tyres and the static equilibrium at the start.
+
+    Returns
+    -------
+    RunSetup
+
+    Raises
+    ------
+    InputError
+        As :func:`simulate`.
     """
     lateral_offset = _offset(lateral_offset)
     profile = vehicle_profile(vehicle, profile, lateral_offset)
@@ -129,21 +203,26 @@ def simulate(vehicle: Vehicle, profile: Profile, speed: float, *, dt: float = 1e
                              "integrator needs a road input piecewise linear in time, i.e. a "
                              "constant speed)")
         t_end = float(profile_speed.time_at(x1, x0))
-        t_grid = time_grid(t_end, dt)
         V = float(profile_speed.speed_at(x0))
         kin = profile_speed
     else:
-        t_end, t_grid = run_grid(x0, x1, V, dt)
+        t_end = run_duration(x0, x1, V)
         kin = V
     roads = tyre_roads(vehicle, system, profile, contact, tyre, lateral_offset)
     q0 = static_equilibrium(system, roads, x0)
-    raw = get_integrator(method)(system, [(r.x, r.z) for r in roads], kin, t_grid, x0, q0,
-                                 dt=dt, beta=beta, gamma=gamma)
-    return CrossingResult(vehicle, profile, V, dt, output_dt, beta, gamma, x0, t_end, raw,
-                          roads=roads, contact_model=contact,
-                          method=method if isinstance(method, str) else method.__name__,
-                          system=system, speed_profile=profile_speed,
-                          lateral_offset=lateral_offset)
+    return RunSetup(vehicle=vehicle, profile=profile, speed=V, speed_profile=profile_speed,
+                    kin=kin, dt=dt, output_dt=output_dt, beta=beta, gamma=gamma, system=system,
+                    roads=roads, x_start=x0, t_end=t_end, q0=q0, method=method,
+                    contact=contact, lateral_offset=lateral_offset)
+
+
+def run_duration(x_start, x_end, speed) -> float:
+    """Duration [s] of a run from ``x_start`` to ``x_end`` [m] at constant ``speed`` [m/s]
+    (as :func:`bumpsim._checks.run_grid`, without building the grid); refuses a run that does
+    not move forward."""
+    if not (x_end > x_start):
+        raise InputError(f"the run must end ({x_end:g} m) after it starts ({x_start:g} m)")
+    return (x_end - x_start) / speed
 
 
 def _offset(value) -> float:
@@ -355,6 +434,42 @@ class CrossingResult:
         return np.stack([metrics.tyre_compression(ty.static_load, ty.stiffness, self.road[:, i],
                                                   self.q[:, ty.dof])
                          for i, ty in enumerate(self.system.tyres)], axis=1)
+
+    def _force_extrema(self) -> dict:
+        """``{tyre: {"min": [N], "max": [N]}}`` of the contact forces."""
+        return {name: {"min": float(self.forces[:, i].min()),
+                       "max": float(self.forces[:, i].max())}
+                for i, name in enumerate(self.tyre_names)}
+
+    # ------------------------------------------------------------------ views for figures
+    def tyre_trace(self, tyre, xlim=None) -> dict:
+        """The full-resolution history of one tyre against its own position, over ``xlim``
+        (with one node beyond each end; the whole run when None).
+
+        Parameters
+        ----------
+        tyre : int
+            Column of the tyre (:attr:`tyre_names`).
+        xlim : (float, float), optional
+            Span of the tyre's positions [m].
+
+        Returns
+        -------
+        dict
+            ``x`` [m], ``force`` [N], ``road`` [m] and ``wheel`` (the tyre's coordinate) [m].
+        """
+        x = self.x_axles[:, tyre]
+        sl = node_span(x, xlim)
+        dof = self.system.tyres[tyre].dof
+        return {"x": x[sl], "force": self.forces[sl, tyre], "road": self.road[sl, tyre],
+                "wheel": self.q[sl, dof]}
+
+    def force_envelope(self, tyre, bins=None):
+        """``(x [m], force [N])`` of one tyre for a whole-run figure: :func:`envelope` of the
+        force over ``bins`` equal spans of the tyre's path (default
+        :data:`ENVELOPE_BINS`), so that no dip to zero is lost."""
+        return envelope(self.x_axles[:, tyre], self.forces[:, tyre],
+                        ENVELOPE_BINS if bins is None else bins)
 
     # ------------------------------------------------------------------ tables
     @cached_property
@@ -587,9 +702,15 @@ class CrossingResult:
         # instants on full-resolution nodes are taken directly
         idx = np.searchsorted(self.t, times)
         idx = np.clip(idx, 0, self.t.size - 1)
-        on_node = np.abs(self.t[idx] - times) <= 1e-12
+        return self._thinned(times, bool((np.abs(self.t[idx] - times) <= 1e-12).all()))
+
+    def _thinned(self, times, on_nodes) -> pd.DataFrame:
+        """The rows of :attr:`timeseries` at ``times`` [s]: node values when every instant is
+        a node (``on_nodes``), else :meth:`sample`."""
+        if on_nodes:
+            idx = np.clip(np.searchsorted(self.t, times), 0, self.t.size - 1)
         # a switch instant must take the switch node (the grid node before it has the old state)
-        if on_node.all():
+        if on_nodes:
             d = {"t": times, "q": self.q[idx], "contact": self.contact[idx],
                  "force": self.forces[idx], "x": self.x_axles[idx], "road": self.road[idx],
                  "stop": self._raw.stop[idx]}
@@ -667,9 +788,7 @@ class CrossingResult:
                  "x_start_m": r.x_start_m, "x_end_m": r.x_end_m, "duration_s": r.duration_s,
                  "length_m": r.length_m, "max_gap_m": r.max_gap_m, "landed": bool(r.closed)}
                 for r in lo.itertuples()],
-            "force_N": {name: {"min": float(self.forces[:, i].min()),
-                               "max": float(self.forces[:, i].max())}
-                        for i, name in enumerate(names)},
+            "force_N": self._force_extrema(),
         }
         if self.has_stops:
             out["stop_contacts"] = [

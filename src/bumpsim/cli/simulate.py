@@ -253,8 +253,8 @@ def _two_sided(vehicle) -> bool:
 def run(args) -> int:
     from ..io import load_vehicle
     from ..io.files import prepare_folder
-    from ..output import crossing_windows, write_crossing
-    from ..simulate import check_inputs, simulate
+    from ..output import crossing_windows
+    from ..simulate import check_inputs
     from ..vehicle_modes import vehicle_warnings
 
     vehicle = load_vehicle(args.vehicle)
@@ -285,10 +285,13 @@ def run(args) -> int:
     from .._checks import step_advice
     covered = max((w.covered_length for w in windows), default=args.covered_length or 6.0)
     n_seg = min(covered, profile.length) / args.segment_length
+    from ..output.crossing import STREAM_STEPS
+    steps = guard.crossing_steps(profile.length - vehicle.wheelbase, slowest, args.dt)
+    streamed = args.integrator == "newmark" and steps > STREAM_STEPS
     est = guard.crossing_estimate(
         profile.length - vehicle.wheelbase, slowest, args.dt, args.output_dt,
         plots=not args.no_plots, samples=len(profile) * getattr(profile, "tracks", 1),
-        segments=2 * n_seg * max(len(windows), 1),
+        segments=2 * n_seg * max(len(windows), 1), streamed=streamed, windows=len(windows),
         why=[f"{speed_label} over {profile.length:g} m with --dt {args.dt:g} s "
              f"and --output-dt {args.output_dt:g} s"]
         + ([f"--covered-length / --segment-length = {n_seg:.3g} D(%) segments per axle"]
@@ -306,17 +309,21 @@ def run(args) -> int:
           f"(dt = {args.dt:g} s) ...", file=sys.stderr)
     if est.seconds > guard.SHOW_ESTIMATE_SECONDS:
         print(f"bumpsim: {est.describe()}", file=sys.stderr)
+    run_options = dict(dt=args.dt, output_dt=args.output_dt, beta=args.beta, gamma=args.gamma,
+                       contact=contact, lateral_offset=args.lateral_offset)
     with _Progress(not args.no_progress) as progress:
-        progress.stage("integrating the crossing")
-        result = simulate(vehicle, profile, speed, dt=args.dt,
-                          output_dt=args.output_dt, beta=args.beta, gamma=args.gamma,
-                          contact=contact, method=args.integrator,
-                          lateral_offset=args.lateral_offset)
-        progress.stage("writing tables" + ("" if args.no_plots else " and figures"))
-        summary = write_crossing(
-            result, args.out, windows=windows, plots=not args.no_plots, span=args.window,
-            summary_extra={"profile": args.profile or "generated"}, warnings=warnings,
-            deficit_options={"segment_length": args.segment_length, "thresholds": (t1, t2)})
+        if streamed:    # a long crossing: integrated and written chunk by chunk
+            from ..output import simulate_to
+            progress.stage("integrating the crossing in chunks, writing timeseries.csv")
+            summary = simulate_to(
+                args.out, vehicle, profile, speed, windows=windows, plots=not args.no_plots,
+                span=args.window, summary_extra={"profile": args.profile or "generated"},
+                warnings=warnings, progress=progress.fraction,
+                deficit_options={"segment_length": args.segment_length, "thresholds": (t1, t2)},
+                **run_options)
+        else:
+            summary = _in_memory(args, vehicle, profile, speed, windows, warnings, progress,
+                                 run_options, t1, t2)
     lo = summary["n_liftoffs"]
     print(f"bumpsim: {sum(lo.values())} lift-off(s) "
           f"({', '.join(f'{k} {v}' for k, v in lo.items())})", file=sys.stderr)
@@ -327,6 +334,19 @@ def run(args) -> int:
     print(f"bumpsim: results in {args.out}", file=sys.stderr)
     maybe_report(args, args.out)
     return 0
+
+
+def _in_memory(args, vehicle, profile, speed, windows, warnings, progress, run_options, t1, t2):
+    """The crossing held whole in memory (:func:`bumpsim.simulate`), then its folder."""
+    from ..output import write_crossing
+    from ..simulate import simulate
+    progress.stage("integrating the crossing")
+    result = simulate(vehicle, profile, speed, method=args.integrator, **run_options)
+    progress.stage("writing tables" + ("" if args.no_plots else " and figures"))
+    return write_crossing(
+        result, args.out, windows=windows, plots=not args.no_plots, span=args.window,
+        summary_extra={"profile": args.profile or "generated"}, warnings=warnings,
+        deficit_options={"segment_length": args.segment_length, "thresholds": (t1, t2)})
 
 
 class _Progress:
@@ -362,8 +382,15 @@ class _Progress:
             if self._stage:
                 self.bar.update(1)
             self._stage += 1
+            self._text = (f"bumpsim simulate: {text} (stage {self._stage}/{self.STAGES})")
             self.bar.set_description_str(f"bumpsim simulate: {text} (stage {self._stage}/"
                                          f"{self.STAGES})", refresh=False)
+
+    def fraction(self, done):
+        """Show the share of the crossing integrated so far [-] (streamed runs)."""
+        if self.bar is not None:
+            self.bar.set_description_str(f"{self._text}, {100 * done:.0f} % of the road",
+                                         refresh=False)
 
     def __exit__(self, *exc):
         if self.bar is not None:

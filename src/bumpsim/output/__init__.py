@@ -5,7 +5,8 @@ nothing of files or figures), draws them with :mod:`bumpsim.plotting` and writes
 atomic primitives of :mod:`bumpsim.io.files`. Nothing below imports it.
 """
 from .figures import save_figure, save_figures
-from .crossing import crossing_tables, crossing_windows, deficit_summary, write_crossing
+from .crossing import (crossing_tables, crossing_windows, deficit_summary, simulate_to,
+                       write_crossing)
 from .study import write_study_figures
 from .paper import write_paper_figures
 from .design import write_design

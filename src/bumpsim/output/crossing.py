@@ -10,10 +10,15 @@ from pathlib import Path
 
 from .. import metrics
 from ..io.files import prepare_folder, write_csv, write_json
-from .figures import save_figures
+from .figures import save_figure
 
-__all__ = ["write_crossing", "crossing_windows", "crossing_tables", "deficit_summary",
-           "NO_OBSTACLE_REASON"]
+__all__ = ["write_crossing", "simulate_to", "crossing_windows", "crossing_tables",
+           "deficit_summary", "NO_OBSTACLE_REASON", "STREAM_STEPS"]
+
+STREAM_STEPS = 2_000_000
+"""Crossings of more integration steps than this [-] are streamed by ``bumpsim simulate``
+(:func:`simulate_to`): integrated in chunks, ``timeseries.csv`` written chunk by chunk (about
+300 MB of full-resolution rows held at once otherwise)."""
 
 NO_OBSTACLE_REASON = ("no obstacle position given and none in the profile: give "
                       "--obstacle-start X (repeatable) to assess D(%)")
@@ -92,7 +97,8 @@ def deficit_summary(deficit, windows, tyres, *, segment_length=0.40,
 
 
 def write_crossing(result, out, *, windows=None, obstacle_start=None, plots=True,
-                   summary_extra=None, deficit_options=None, span=None, warnings=()) -> dict:
+                   summary_extra=None, deficit_options=None, span=None, warnings=(),
+                   timeseries_written=False) -> dict:
     """Write one crossing's result folder; return the summary written.
 
     Files: ``timeseries.csv`` (SPEC 8 columns), ``deficit.csv`` (one row per tyre, obstacle
@@ -120,6 +126,9 @@ def write_crossing(result, out, *, windows=None, obstacle_start=None, plots=True
         Span of the detail figures relative to each obstacle start [m].
     warnings : sequence of str
         Warnings to record in the summary (``"warnings"``).
+    timeseries_written : bool
+        ``timeseries.csv`` is already in the folder (written chunk by chunk by
+        :func:`simulate_to`).
     """
     opts = dict(deficit_options or {})
     thresholds = tuple(opts.get("thresholds", (20.0, 60.0)))
@@ -132,7 +141,8 @@ def write_crossing(result, out, *, windows=None, obstacle_start=None, plots=True
     windows = list(windows)
     out = prepare_folder(out)
     done = out / "summary.json"
-    done.unlink(missing_ok=True)          # an old summary must not vouch for new files
+    if not timeseries_written:
+        done.unlink(missing_ok=True)      # an old summary must not vouch for new files
     deficit, liftoffs = crossing_tables(result, windows, thresholds=thresholds)
     summary = result.summary(windows[0].obstacle_start if windows else None, comfort=True,
                              segment_length=seg, thresholds=thresholds,
@@ -150,10 +160,11 @@ def write_crossing(result, out, *, windows=None, obstacle_start=None, plots=True
     from .._checks import finite_mapping, finite_table
     from ..io.files import _jsonable
     finite_mapping(_jsonable(summary), f"{out}/summary.json")
-    finite_table(result.timeseries, f"{out}/timeseries.csv")
     finite_table(deficit, f"{out}/deficit.csv")
     finite_table(liftoffs, f"{out}/liftoffs.csv")
-    write_csv(out / "timeseries.csv", result.timeseries)
+    if not timeseries_written:
+        finite_table(result.timeseries, f"{out}/timeseries.csv")
+        write_csv(out / "timeseries.csv", result.timeseries)
     write_csv(out / "deficit.csv", deficit,
               comment=None if windows else f"D(%) not computed: {NO_OBSTACLE_REASON}")
     write_csv(out / "liftoffs.csv", liftoffs,
@@ -161,12 +172,78 @@ def write_crossing(result, out, *, windows=None, obstacle_start=None, plots=True
                                                  "for the whole run")
     files = ["timeseries.csv", "deficit.csv", "liftoffs.csv"]
     if plots:
-        from ..plotting import crossing_figures
-        summary["plots"] = save_figures(crossing_figures(result, windows, deficit, span=span,
-                                                         thresholds=thresholds), out)
+        from ..plotting.crossing import iter_crossing_figures
+        summary["plots"] = [save_figure(fig, out / name) for name, fig in iter_crossing_figures(
+            result, windows, deficit, span=span, thresholds=thresholds)]
         summary["plot_obstacles"] = {f"obstacle_{k}.png": w.label
                                      for k, w in enumerate(windows, 1)}
         files += summary["plots"]
     summary["files"] = files + ["summary.json"]
     write_json(done, summary)
     return summary
+
+
+def simulate_to(out, vehicle, profile, speed, *, windows=None, plots=True, span=None,
+                summary_extra=None, deficit_options=None, warnings=(), chunk_steps=None,
+                progress=None, **run_options) -> dict:
+    """Simulate one crossing in bounded memory and write its result folder; return the
+    summary written.
+
+    The crossing is integrated in chunks (:func:`bumpsim.stream.stream_crossing`, Newmark);
+    ``timeseries.csv`` is written chunk by chunk; the tables, the summary and the figures are
+    those :func:`write_crossing` writes for :func:`bumpsim.simulate`'s result (the same
+    numbers; road-load and comfort sums to round-off). The memory is that of one chunk plus
+    the rows of the D(%) windows and detail views, whatever the length of the road.
+
+    Parameters
+    ----------
+    out : str or Path
+        Folder, created if needed.
+    vehicle, profile, speed
+        As :func:`bumpsim.simulate` (speed [m/s] or a SpeedProfile).
+    windows : sequence of DeficitWindow, optional
+        Obstacles to assess; default the profile's obstacles (:func:`crossing_windows`).
+    plots, span, summary_extra, deficit_options, warnings
+        As :func:`write_crossing`.
+    chunk_steps : int, optional
+        Integration steps per chunk (default :data:`bumpsim.stream.CHUNK_STEPS`).
+    progress : callable, optional
+        Called with the fraction integrated [-] after each chunk.
+    **run_options
+        ``dt``, ``output_dt``, ``beta``, ``gamma``, ``x_start``, ``x_end``, ``contact``,
+        ``tyre``, ``lateral_offset`` of :func:`bumpsim.simulate`.
+    """
+    from .._checks import finite_table
+    from ..io.files import atomic_path
+    from ..stream import CHUNK_STEPS, stream_crossing
+    from ..simulate import vehicle_profile
+    opts = dict(deficit_options or {})
+    if windows is None:
+        line = vehicle_profile(vehicle, profile, run_options.get("lateral_offset", 0.0))
+        windows = crossing_windows(vehicle, line, None,
+                                   covered_length=opts.get("covered_length"),
+                                   segment_length=float(opts.get("segment_length", 0.40)),
+                                   x_start=run_options.get("x_start"))
+    windows = list(windows)
+    detail = None
+    if plots:
+        from ..plotting.crossing import detail_span
+        def detail(w):
+            return detail_span(w, span)
+    out = prepare_folder(out)
+    (out / "summary.json").unlink(missing_ok=True)   # an old summary must not vouch for new files
+    path = out / "timeseries.csv"
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
+        state = {"header": True}
+
+        def sink(table):
+            finite_table(table, str(path))
+            table.to_csv(fh, index=False, header=state["header"], float_format="%.9g",
+                         lineterminator="\n")
+            state["header"] = False
+        result = stream_crossing(vehicle, profile, speed, sink=sink, windows=windows,
+                                 detail=detail, chunk_steps=chunk_steps or CHUNK_STEPS,
+                                 progress=progress, **run_options)
+    return write_crossing(result, out, windows=windows, plots=plots, span=span,
+                          summary_extra=summary_extra, deficit_options=deficit_options,
+                          warnings=warnings, timeseries_written=True)

@@ -6,41 +6,17 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.patches import Patch
 
+from .._traces import ENVELOPE_BINS, envelope
 from ._base import FIELD_BANDS, FIELD_COLOURS, new_axes, tyre_index, tyre_names
 
 __all__ = ["contact_force_plot", "tyre_displacement_plot", "deficit_plot", "crossing_plot",
-           "overview_plot", "obstacle_detail_plot", "crossing_figures", "detail_span"]
+           "overview_plot", "obstacle_detail_plot", "crossing_figures", "iter_crossing_figures",
+           "detail_span"]
 
-OVERVIEW_POINTS = 6000
+OVERVIEW_POINTS = ENVELOPE_BINS
 """Bins of the min/max envelope drawn in the whole-run overview (a 5 km run has millions of
 nodes; the envelope keeps every dip to zero visible)."""
-
-
-def _slice(x, xlim):
-    """The node range whose positions cover ``xlim`` (one node beyond each end)."""
-    if xlim is None:
-        return slice(None)
-    k0, k1 = np.searchsorted(x, [xlim[0], xlim[1]])
-    return slice(max(k0 - 1, 0), min(k1 + 1, x.size))
-
-
-def _envelope(x, y, bins=OVERVIEW_POINTS):
-    """A min/max envelope of ``y(x)`` over ``bins`` equal spans of ``x``: two points per bin
-    (the minimum and the maximum, in their order), so that no dip or peak is lost."""
-    x = np.asarray(x)
-    y = np.asarray(y)
-    if x.size <= 2 * bins:
-        return x, y
-    edges = np.linspace(x[0], x[-1], bins + 1)
-    idx = np.searchsorted(x, edges[1:-1])
-    starts = np.concatenate(([0], idx))
-    ends = np.concatenate((idx, [x.size]))
-    keep = starts < ends
-    starts, ends = starts[keep], ends[keep]
-    imin = np.array([s + int(np.argmin(y[s:e])) for s, e in zip(starts, ends)])
-    imax = np.array([s + int(np.argmax(y[s:e])) for s, e in zip(starts, ends)])
-    k = np.sort(np.unique(np.concatenate((imin, imax, [0, x.size - 1]))))
-    return x[k], y[k]
+_envelope = envelope
 
 
 def contact_force_plot(result, axle="front", ax=None, *, label=None, xlim=None,
@@ -58,10 +34,8 @@ def contact_force_plot(result, axle="front", ax=None, *, label=None, xlim=None,
     if ax is None:
         _, ax = new_axes()
     i = tyre_index(result, axle)
-    x = result.x_axles[:, i]
-    sl = _slice(x, xlim)
-    line, = ax.plot(x[sl], result.forces[sl, i], lw=1.0, label=label or f"{axle} axle",
-                    **line_kw)
+    tr = result.tyre_trace(i, xlim)
+    line, = ax.plot(tr["x"], tr["force"], lw=1.0, label=label or f"{axle} axle", **line_kw)
     static = ax.axhline(result.static_loads[i], ls="--", lw=0.8, color=line.get_color(),
                         alpha=0.7)
     spans = []
@@ -83,10 +57,9 @@ def tyre_displacement_plot(result, axle="front", ax=None, *, xlim=None, label=No
     if ax is None:
         _, ax = new_axes()
     i = tyre_index(result, axle)
-    x = result.x_axles[:, i]
-    sl = _slice(x, xlim)
-    road, = ax.plot(x[sl], result.road[sl, i], color="0.4", lw=1.0, label="road Z")
-    wheel, = ax.plot(x[sl], result.q[sl, 2 + i], lw=1.0, label=label or f"{axle} wheel z")
+    tr = result.tyre_trace(i, xlim)
+    road, = ax.plot(tr["x"], tr["road"], color="0.4", lw=1.0, label="road Z")
+    wheel, = ax.plot(tr["x"], tr["wheel"], lw=1.0, label=label or f"{axle} wheel z")
     ax.set_xlabel(f"{axle} axle position x [m]")
     ax.set_ylabel("vertical displacement [m]")
     if xlim is not None:
@@ -186,7 +159,7 @@ def overview_plot(result, windows=(), *, axes=None, bins=OVERVIEW_POINTS):
                              "liftoff_spans", "obstacle_spans", "obstacle_labels")}
     for ax, name in zip(axes, names):
         i = tyre_index(result, name)
-        x, f = _envelope(result.x_axles[:, i], result.forces[:, i], bins)
+        x, f = result.force_envelope(i, bins)
         line, = ax.plot(x, f, lw=0.7, color=f"C{i}", label=f"{name} contact force")
         Fst = float(result.static_loads[i])
         drawn["force"].append(line)
@@ -287,7 +260,7 @@ def crossing_figures(result, windows=(), deficit=None, *, span=None,
     """The figures of one crossing: ``{file name: Figure}``.
 
     ``overview.png`` (the whole run) and one ``obstacle_<k>.png`` detail per obstacle window
-    (``k`` from 1, in the order given).
+    (``k`` from 1, in the order given); :func:`iter_crossing_figures` draws them one at a time.
 
     Parameters
     ----------
@@ -298,12 +271,19 @@ def crossing_figures(result, windows=(), deficit=None, *, span=None,
     span : (float, float), optional
         Detail span relative to each obstacle start [m].
     """
-    figs = {"overview.png": overview_plot(result, windows)[0]}
+    return dict(iter_crossing_figures(result, windows, deficit, span=span,
+                                      thresholds=thresholds))
+
+
+def iter_crossing_figures(result, windows=(), deficit=None, *, span=None,
+                          thresholds=(20.0, 60.0)):
+    """The figures of :func:`crossing_figures` as ``(file name, Figure)`` pairs, each drawn
+    when asked for (a road with many obstacles never holds all its figures at once)."""
+    yield "overview.png", overview_plot(result, windows)[0]
     for k, w in enumerate(windows, 1):
         d = None if deficit is None else deficit[deficit["obstacle"] == w.label]
-        figs[f"obstacle_{k}.png"] = obstacle_detail_plot(result, w, d, span=span,
-                                                         thresholds=thresholds)[0]
-    return figs
+        yield f"obstacle_{k}.png", obstacle_detail_plot(result, w, d, span=span,
+                                                        thresholds=thresholds)[0]
 
 
 def crossing_plot(result, *, kind="detail", obstacle_start=None, windows=None, span=None,

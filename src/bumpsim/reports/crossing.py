@@ -8,6 +8,7 @@ bars side by side.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -52,16 +53,17 @@ class Crossing:
         self.name_folder = False
         try:
             self.summary = json.loads((self.folder / "summary.json").read_text())
-            self.timeseries = read_table(self.folder / "timeseries.csv")
         except (OSError, ValueError) as exc:
             raise InputError(f"{self.folder}: cannot read the crossing results: {exc}") from None
+        self.deficit = self._table("deficit.csv", self._deficit_from_summary)
+        self.liftoffs = self._table("liftoffs.csv", self._liftoffs_from_summary)
+        self.deficit = _normalise_deficit(self.deficit, self.summary)
+        keep = [_detail_range(self, x_b) for _, x_b in self.obstacles()]
+        self.timeseries = read_timeseries(self.folder / "timeseries.csv", keep)
         missing = [c for c in TS_COLUMNS if c not in self.timeseries]
         if missing:
             raise InputError(f"{self.folder}/timeseries.csv lacks the columns "
                              f"{', '.join(missing)}")
-        self.deficit = self._table("deficit.csv", self._deficit_from_summary)
-        self.liftoffs = self._table("liftoffs.csv", self._liftoffs_from_summary)
-        self.deficit = _normalise_deficit(self.deficit, self.summary)
         if "length_m" not in self.liftoffs and len(self.liftoffs):
             self.liftoffs["length_m"] = self.liftoffs["x_end_m"] - self.liftoffs["x_start_m"]
 
@@ -165,6 +167,57 @@ def read_table(path) -> pd.DataFrame:
                     break
                 skip += 1
         return pd.read_csv(path, skiprows=skip)
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{path}: cannot read: {exc}") from None
+
+
+REPORT_ROWS = 40_000
+"""Rows of ``timeseries.csv`` a report draws at most away from the obstacles [-]: a longer
+series is thinned to the minimum and maximum force of each axle per block of rows (every
+lift-off stays visible), every row kept near the obstacles (:func:`read_timeseries`)."""
+
+
+def read_timeseries(path, keep=(), max_rows=REPORT_ROWS, chunk_rows=200_000) -> pd.DataFrame:
+    """``timeseries.csv`` for a report, in bounded memory.
+
+    Up to ``max_rows`` rows the table is read whole. A longer one is read in chunks of
+    ``chunk_rows`` and thinned: per block of rows (``max_rows / 6`` blocks) the first row and
+    the rows of the minimum and the maximum force of each axle, and every row whose front or
+    rear axle lies in one of the spans ``keep`` (``[(x0, x1)]`` [m], the detail views).
+    """
+    try:
+        with open(path, encoding="utf-8") as fh:
+            skip = 0
+            n = -1
+            for line in fh:
+                if n < 0 and line.startswith("#"):
+                    skip += 1
+                    continue
+                n += 1
+        if n <= max_rows:
+            return read_table(path)
+        block = max(1, math.ceil(n / (max_rows / 6)))
+        parts = []
+        start = 0
+        for chunk in pd.read_csv(path, skiprows=skip, chunksize=chunk_rows):
+            rows = np.arange(start, start + len(chunk))
+            mask = (rows % block == 0) | (rows == n - 1)
+            for col in ("x_front_m", "x_rear_m"):
+                if col in chunk:
+                    x = chunk[col].to_numpy()
+                    for x0, x1 in keep:
+                        mask |= (x >= x0) & (x <= x1)
+            for col in ("force_front_N", "force_rear_N"):
+                if col in chunk:
+                    f = chunk[col].to_numpy()
+                    ids = rows // block
+                    for b in np.unique(ids):
+                        sel = np.flatnonzero(ids == b)
+                        mask[sel[np.argmin(f[sel])]] = True
+                        mask[sel[np.argmax(f[sel])]] = True
+            parts.append(chunk[mask])
+            start += len(chunk)
+        return pd.concat(parts, ignore_index=True)
     except (OSError, ValueError) as exc:
         raise InputError(f"{path}: cannot read: {exc}") from None
 
