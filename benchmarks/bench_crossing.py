@@ -1,5 +1,13 @@
-"""Time of one crossing (SPEC 2-6): the generic Newmark kernel against the 0.1.0 half-car
-kernel and against scipy's solve_ivp.
+"""Time of one crossing (SPEC 2-6): simulate() with its results against a bare compiled
+Newmark loop, the generic Newmark kernel against the 0.1.0 half-car kernel, and against
+scipy's solve_ivp.
+
+The target of issue 12: one 200 m crossing with results (lift-offs, D(%) of the obstacle, the
+forces) through ``bumpsim.simulate()`` in at most 2 times the bare compiled loop of
+``benchmarks/_bare_newmark.py`` (the same equations, scheme, step and road, tyres always in
+contact, nothing kept but the contact forces), both run in this process, interleaved; the
+kernel alone (``integrate``, the grid and the static equilibrium given) is timed beside them
+to show what the rest of simulate() costs.
 
 The generic kernel (any MechanicalSystem) replaced the 4-DOF half-car kernel of 0.1.0, which is
 kept verbatim in ``benchmarks/_baseline_newmark.py`` as the baseline: both run the same crossing
@@ -14,7 +22,7 @@ lift-off and re-contact, integration boundaries at the road's kinks) at a tolera
 error is of the same order as Newmark's at dt = 1e-4 s; both run in this process, and the
 ratio is what to read (the absolute times depend on the machine).
 
-Run: python benchmarks/bench_crossing.py [--repeat N] [--no-ivp]
+Run: python benchmarks/bench_crossing.py [--repeat N] [--no-ivp] [--bare-only]
 """
 import argparse
 import sys
@@ -28,6 +36,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import bumpsim  # noqa: E402
 import _baseline_newmark  # noqa: E402
+from _bare_newmark import bare_crossing  # noqa: E402
+from bumpsim._checks import time_grid  # noqa: E402
+from bumpsim.integrators.newmark import integrate  # noqa: E402
 from bumpsim.simulate import CrossingResult, static_equilibrium  # noqa: E402
 from bumpsim.road import default_road  # noqa: E402
 from bumpsim.vehicles import SYMBOLS  # noqa: E402
@@ -38,7 +49,38 @@ def crossing(vehicle, road, speed):
     r = bumpsim.simulate(vehicle, road, speed)
     r.liftoffs
     r.deficit(100.0)
+    r.forces
     return r
+
+
+def kernel_only(vehicle, road, speed, dt=1e-4):
+    """The Newmark kernel alone on the crossing's grid (what simulate() cannot avoid)."""
+    sys_ = vehicle.system()
+    x0 = road.start + sys_.wheelbase
+    grid = time_grid((road.end - x0) / speed, dt)
+    q0 = static_equilibrium(sys_, (road, road), x0)
+    return integrate(sys_, [(road.x, road.z)] * 2, speed, grid, x0, q0, dt=dt)
+
+
+def against_bare(vehicle, road, speed, repeat):
+    """Minimum times [s] of simulate() with results, of the kernel alone and of the bare loop,
+    interleaved so that the machine's load affects the three alike."""
+    for f in (crossing, kernel_only):
+        f(vehicle, road, speed)
+    bare_crossing(vehicle, road, speed, 1e-4)
+    times = {"simulate": [], "kernel": [], "bare": []}
+    cpu = {k: [] for k in times}
+    for _ in range(repeat):
+        for key, f in (("bare", lambda: bare_crossing(vehicle, road, speed, 1e-4)),
+                       ("kernel", lambda: kernel_only(vehicle, road, speed)),
+                       ("simulate", lambda: crossing(vehicle, road, speed))):
+            t0 = time.perf_counter()
+            c0 = time.process_time()
+            f()
+            cpu[key].append(time.process_time() - c0)
+            times[key].append(time.perf_counter() - t0)
+    return ({k: min(v) for k, v in times.items()}, {k: np.median(v) for k, v in times.items()},
+            {k: min(v) for k, v in cpu.items()})
 
 
 def crossing_old(vehicle, road, speed, dt=1e-4):
@@ -71,10 +113,24 @@ def main(argv=None):
     ap.add_argument("--ivp-rtol", type=float, default=1e-7)
     ap.add_argument("--no-ivp", action="store_true",
                     help="skip the solve_ivp comparison (about two minutes)")
+    ap.add_argument("--bare-only", action="store_true",
+                    help="only simulate() against the bare compiled loop")
     args = ap.parse_args(argv)
     vehicle = bumpsim.vehicle_preset("passenger-car")
     road = default_road()
     V = 60 / 3.6
+    best, median, cpu = against_bare(vehicle, road, V, args.repeat)
+    print(f"bare compiled Newmark loop: min {best['bare'] * 1e3:.2f} ms; kernel alone "
+          f"{best['kernel'] * 1e3:.2f} ms; simulate() with liftoffs, deficit(100), forces "
+          f"{best['simulate'] * 1e3:.2f} ms")
+    print(f"ratio simulate() / bare loop (min): {best['simulate'] / best['bare']:.2f}  "
+          f"(median {median['simulate'] / median['bare']:.2f}; target <= 2); kernel alone / "
+          f"bare loop: {best['kernel'] / best['bare']:.2f}")
+    print(f"in CPU time of this process (less sensitive to a loaded machine): simulate() / "
+          f"bare loop {cpu['simulate'] / cpu['bare']:.2f}, kernel alone / bare loop "
+          f"{cpu['kernel'] / cpu['bare']:.2f}")
+    if args.bare_only:
+        return 0
     r = crossing(vehicle, road, V)          # compiles (or loads the cached kernel)
     r_old = crossing_old(vehicle, road, V)
     # interleave the two so that machine load affects both alike

@@ -53,12 +53,12 @@ def _same_summary(a, b, path=""):
         assert a == b, path
 
 
-def _check_equal(ref, res, ts, wins):
+def _check_equal(ref, res, ts, wins, bins=None):
     pd.testing.assert_frame_equal(ts, ref.timeseries, check_exact=True)
     pd.testing.assert_frame_equal(res.liftoffs, ref.liftoffs, check_exact=True)
     pd.testing.assert_frame_equal(res.deficits(wins), ref.deficits(wins), check_exact=True)
     for i in range(len(ref.tyre_names)):
-        for a, b in zip(res.force_envelope(i), ref.force_envelope(i)):
+        for a, b in zip(res.force_envelope(i, bins), ref.force_envelope(i, bins)):
             np.testing.assert_array_equal(a, b)
         w = wins[0]
         xlim = (w.obstacle_start - 5.0, w.end + 5.0)
@@ -108,6 +108,15 @@ def test_output_step_off_the_integration_grid(truck):
     ref = bumpsim.simulate(veh, road, V, output_dt=3.5e-4)
     res, ts, wins = _streamed(veh, road, V, 6007, output_dt=3.5e-4)
     _check_equal(ref, res, ts, wins)
+
+
+def test_envelope_of_a_history_shorter_than_its_bins(truck):
+    # fewer rows than twice the bins: the whole force history, as in memory
+    veh, road, ref = truck
+    bins = ref.t.size // 2 + 10
+    res, ts, wins = _streamed(veh, road, V, 9000, envelope_bins=bins)
+    assert res.force_envelope(0, bins)[0].size == ref.t.size
+    _check_equal(ref, res, ts, wins, bins=bins)
 
 
 def test_speed_profile_streamed():

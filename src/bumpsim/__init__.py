@@ -22,13 +22,14 @@ _LAZY = {
     "QuarterCar": "quartercar", "simulate_quarter_car": "quartercar",
     "CrgSurface": "io.crg", "read_crg": "io.crg", "write_crg": "io.crg",
     "FoundObstacle": "road.detect", "find_obstacles": "road.detect",
+    "simulate_to": "output", "stream_crossing": "stream",
 }
 
 __all__ = ["__version__", "InputError", "Vehicle", "vehicle_preset", "FullCar", "full_car",
            "full_car_preset", "Profile", "TwoTrackProfile", "simulate", "CrossingResult",
            "read_profile", "read_vehicle", "write_profile_csv", "QuarterCar",
            "simulate_quarter_car", "SpeedProfile", "CrgSurface", "read_crg", "write_crg", "FoundObstacle",
-           "find_obstacles"]
+           "find_obstacles", "simulate_to", "stream_crossing"]
 
 
 def __getattr__(name):
