@@ -23,6 +23,13 @@ Other vehicles scale these half-car coefficients by the size of their arrays per
 (:func:`time_factor`: full car 1.93, measured 2.2); a crossing under a driver's speed profile
 takes its steps from its travel time (:func:`travel_time`, the slow stretch at the bump
 included), not from ``length / V`` (``benchmarks/bench_guard.py``).
+
+A crossing of more than :data:`bumpsim.output.crossing.STREAM_STEPS` steps is streamed by
+``simulate`` (integrated and written in chunks): its memory does not grow with the road but
+with what is kept, ``BASE_MEMORY + STREAM_MEMORY (+ STREAM_PLOT_MEMORY) + WINDOW_ROW_MEMORY x
+rows of WINDOW_LENGTH per D(%) window + SAMPLE_MEMORY x road samples`` (measured by
+``benchmarks/bench_memory.py``: 415 MB for 5 km and 451 MB for 20 km with plots, estimated
+415 MB and 487 MB).
 """
 from __future__ import annotations
 
@@ -66,6 +73,10 @@ STEP_SECONDS = 3.5e-6        # [s / step] simulate at full resolution
 STUDY_STEP_SECONDS = 2.6e-6  # [s / step] a study crossing (dt 1 ms, synthesis included)
 PLOT_STEP_SECONDS = 5.5e-6   # [s / step] more when the plots are drawn
 START_SECONDS = 1.0          # [s] imports and kernel load
+STREAM_MEMORY = 130e6        # [bytes] a streamed crossing: one chunk, its table, scipy
+STREAM_PLOT_MEMORY = 60e6    # [bytes] more when its figures are drawn (one at a time)
+WINDOW_LENGTH = 25.0         # [m] road kept at full resolution per D(%) window and detail
+WINDOW_ROW_MEMORY = 80.0     # [bytes / row] a kept row (instants, coordinates, road, forces)
 
 
 class ResourceError(InputError):
@@ -276,8 +287,8 @@ def crossing_steps(length, speed, dt) -> float:
 
 
 def crossing_estimate(length, speed, dt, output_dt, *, plots=False, segments=0.0,
-                      samples=0.0, what="simulate", why=None, duration=None,
-                      system=None) -> Estimate:
+                      samples=0.0, what="simulate", why=None, streamed=False,
+                      windows=0, duration=None, system=None) -> Estimate:
     """Estimate of one crossing (``simulate``).
 
     Parameters
@@ -294,6 +305,12 @@ def crossing_estimate(length, speed, dt, output_dt, *, plots=False, segments=0.0
         D(%) segments over all tyres [-].
     samples : float
         Road samples held (profile, synthesis) [-].
+    streamed : bool
+        The crossing is integrated and written in chunks (:func:`bumpsim.output.simulate_to`):
+        a fixed chunk's worth of rows, plus the rows kept per D(%) window, instead of
+        ``STEP_MEMORY`` per step and ``OUTPUT_ROW_MEMORY`` per output row.
+    windows : int
+        D(%) windows (obstacles) of a streamed crossing [-].
     duration : float, optional
         Travel time of the crossing [s]: under a driver's speed profile the steps come from it
         (``SpeedProfile.time_at``), not from ``length / speed``. Default ``length / speed``.
@@ -307,10 +324,17 @@ def crossing_estimate(length, speed, dt, output_dt, *, plots=False, segments=0.0
     else:
         steps = crossing_steps(duration, 1.0, dt)
         rows = crossing_steps(duration, 1.0, output_dt)
-    per_step = STEP_MEMORY * size_factor(system) + (PLOT_STEP_MEMORY if plots else 0.0)
+    size = size_factor(system)
     columns = timeseries_columns(system, duration is not None) / timeseries_columns()
-    memory = (BASE_MEMORY + per_step * steps + OUTPUT_ROW_MEMORY * columns * rows
-              + SEGMENT_MEMORY * segments + SAMPLE_MEMORY * samples)
+    if streamed:
+        kept = min(steps, crossing_steps(WINDOW_LENGTH, speed, dt))
+        memory = (BASE_MEMORY + STREAM_MEMORY + (STREAM_PLOT_MEMORY if plots else 0.0)
+                  + windows * WINDOW_ROW_MEMORY * size * kept
+                  + SEGMENT_MEMORY * segments + SAMPLE_MEMORY * samples)
+    else:
+        per_step = STEP_MEMORY * size + (PLOT_STEP_MEMORY if plots else 0.0)
+        memory = (BASE_MEMORY + per_step * steps + OUTPUT_ROW_MEMORY * columns * rows
+                  + SEGMENT_MEMORY * segments + SAMPLE_MEMORY * samples)
     seconds = (START_SECONDS + (STEP_SECONDS * time_factor(system)
                                 + (PLOT_STEP_SECONDS if plots else 0.0)) * steps
                + 2e-6 * columns * rows + 1e-5 * segments)
