@@ -494,17 +494,17 @@ class StreamedCrossing(CrossingResult):
                 a = int(np.searchsorted(T, lo[1]))
                 lo[2] = max(lo[2], float(g[a:].max(initial=0.0)))
 
+    def _seat(self):
+        """The seat position from the CG [m] (the vehicle's ``seat_x``, ``seat_y``; the CG)."""
+        return (float(getattr(self.vehicle, "seat_x", None) or 0.0),
+                float(getattr(self.vehicle, "seat_y", None) or 0.0))
+
     def _comfort_points(self) -> dict:
-        """The body points of :meth:`comfort`: name -> acceleration from the coordinates'."""
-        A, B = float(self.vehicle.A), float(self.vehicle.B)
-        pts = {"cg": lambda a: a[:, 0], "front": lambda a: a[:, 0] + A * a[:, 1],
-               "rear": lambda a: a[:, 0] - B * a[:, 1]}
-        seat = getattr(self.vehicle, "seat_x", None), getattr(self.vehicle, "seat_y", None)
-        if "roll" in self.system.coordinates and None not in seat:
-            j = [self.system.coordinates.index(c) for c in ("heave", "pitch", "roll")]
-            x, y = float(seat[0]), float(seat[1])
-            pts["seat"] = lambda a: a[:, j[0]] + x * a[:, j[1]] + y * a[:, j[2]]
-        return pts
+        """The body points of :meth:`comfort`, those of :func:`bumpsim.comfort.vehicle_comfort`
+        (the CG, above every tyre, the seat): name -> acceleration from the coordinates'."""
+        rows = {"cg": self.system.body_point(), **self.system.tyre_body_points(),
+                "seat": self.system.body_point(*self._seat())}
+        return {k: (lambda a, r=r: a @ r) for k, r in rows.items()}
 
     # ------------------------------------------------------------------ the results
     @property
@@ -550,12 +550,9 @@ class StreamedCrossing(CrossingResult):
             raise InputError("the comfort was not accumulated (comfort=False)")
         if kind != "Wk" or fs is not None:
             raise InputError("a streamed crossing has the Wk comfort at the rate 1/dt only")
-        res = self._comfort.result()
-        out = {k: res[k] for k in ("cg", "front", "rear")}
-        if "seat" in res:
-            res["seat"].update(seat_x_m=float(self.vehicle.seat_x),
-                               seat_y_m=float(self.vehicle.seat_y))
-            out["seat"] = res["seat"]
+        out = self._comfort.result()
+        x, y = self._seat()
+        out["seat"].update(seat_x_m=x, seat_y_m=y)
         return out
 
     def _span_for(self, t0, t1):
