@@ -327,3 +327,18 @@ def test_a_two_track_road_is_refused_with_the_way_to_pass_one_track():
     r = roughness_profile("A", seed=1, length=50.0)
     with pytest.raises(InputError, match="one track"):
         find_obstacles(TwoTrackProfile(r.x, r.z, r.z))
+
+
+def test_dense_breakpoints_of_a_curved_bump_do_not_set_the_resampling_step():
+    # a 10 cm profile with a circular hump added has 5 mm breakpoints over 3.7 m: the step is
+    # the spacing of most of the road's length, not the median count, and the hump is fitted
+    # by generalised least squares at 10 cm (sub-millimetre standard error)
+    from bumpsim.road.detect import _spacing
+    ob = obstacle_preset("watts", 60.0)
+    road = add_obstacles(roughness_profile("C", seed=11, length=120.0, dx=0.1), [ob])
+    assert np.median(np.diff(road.x)) < 0.01
+    assert _spacing(road.x) == pytest.approx(0.1)
+    f = find_obstacles(road)[0]
+    assert f.roughness < 0.001
+    assert f.height == pytest.approx(ob.height, abs=0.001)
+    assert f.start == pytest.approx(ob.start, abs=0.01)

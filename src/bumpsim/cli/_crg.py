@@ -59,10 +59,12 @@ def obstacles_text(found) -> list:
     """Lines describing the found obstacles."""
     if not found:
         return ["obstacles      none found"]
-    lines = [f"obstacles      {len(found)} found (start .. end [m], height [mm], shape, preset)"]
+    lines = [f"obstacles      {len(found)} found (start .. end [m], height +- standard error "
+             f"[mm], shape, preset)"]
     for o in found:
-        lines.append(f"  {o.start:10.2f} .. {o.end:10.2f} m  {1e3 * o.height:6.1f} mm  "
-                     f"{o.shape:<10s} {o.preset or '-':<9s} SNR {o.score:5.1f}")
+        lines.append(f"  {o.start:10.2f} .. {o.end:10.2f} m  {1e3 * o.height:6.1f} "
+                     f"+- {1e3 * o.roughness:.2g} mm  {o.shape:<10s} {o.preset or '-':<9s} "
+                     f"SNR {o.score:5.1f}")
     return lines
 
 

@@ -2,7 +2,8 @@
 
 Method (documented in ``docs/road.md``, "Finding obstacles on a measured road"):
 
-1. **Uniform samples** at ``dx`` (default the profile's median spacing, kept within 1..10 cm);
+1. **Uniform samples** at ``dx`` (default the profile's median spacing weighted by length,
+   kept within 1..10 cm);
    the work is done on the slopes, the first differences ``d`` of the samples.
 2. **Roughness as Gaussian noise of the road's own spectrum.** Its level ``N`` [m] is measured
    locally from the increments over 1 m, robustly (``(1.4826 MAD)^2`` over a moving
@@ -269,12 +270,13 @@ class _Window:
         return float(np.sqrt(np.mean(res * res)))
 
     def fit(self, name, p0, min_length, max_length, steps, xatol=1e-3, fatol=1e-14,
-            maxiter=300):
+            maxiter=300, restarts=0):
         """Best (sse, start, length, extra, height, |template|) of shape ``name``.
 
         ``p0`` is ``(start, length, extra)``, ``steps`` the initial simplex steps of start,
         length [m] and the extra (relative) parameter; ``xatol`` [m] and ``fatol`` (of the
-        whitened sum of squares) stop Nelder-Mead, at most ``maxiter`` iterations.
+        whitened sum of squares) stop Nelder-Mead, at most ``maxiter`` iterations, restarted
+        from its result up to ``restarts`` times while that lowers the cost by over ``fatol``.
         """
         n_extra = FIT_SHAPES[name]
         x = self.x
@@ -300,12 +302,16 @@ class _Window:
         if not math.isfinite(cost(p0)):
             return None
         step = list(steps[:2]) + ([steps[2]] if n_extra else [])
-        init = np.array([p0] + [list(np.add(p0, np.eye(len(p0))[k] * step[k]))
-                                for k in range(len(p0))])
-        res = optimize.minimize(cost, p0, method="Nelder-Mead",
-                                options={"initial_simplex": init, "xatol": xatol,
-                                         "fatol": fatol,
-                                         "maxiter": maxiter})
+        res = None
+        for _ in range(1 + restarts):  # a restart leaves a simplex that collapsed too soon
+            init = np.array([p0] + [list(np.add(p0, np.eye(len(p0))[k] * step[k]))
+                                    for k in range(len(p0))])
+            new = optimize.minimize(cost, p0, method="Nelder-Mead",
+                                    options={"initial_simplex": init, "xatol": xatol,
+                                             "fatol": fatol, "maxiter": maxiter})
+            if res is not None and not new.fun < res.fun - fatol:
+                break
+            res, p0 = new, list(new.x)
         start, length, extra = unpack(res.x)
         if name == "circular":  # the arc's curvature depends on its height: settle it
             for _ in range(2):
@@ -460,10 +466,20 @@ def slope_spectrum(d, level, dx, *, floor=SPECTRAL_FLOOR, exclude=(), segment=SP
 
 
 # ------------------------------------------------------------------------------ detection
+def _spacing(x):
+    """Typical sample spacing [m]: the median of the spacings weighted by their length.
+
+    Dense breakpoints over a short stretch (an obstacle's curve added to a profile) do not
+    count for more than the length they cover.
+    """
+    h = np.sort(np.diff(x))
+    return float(h[np.searchsorted(np.cumsum(h), 0.5 * h.sum())])
+
+
 def _uniform(profile, dx):
     x, z = np.asarray(profile.x, float), np.asarray(profile.z, float)
     if dx is None:
-        dx = float(np.clip(np.median(np.diff(x)), 0.01, 0.1))
+        dx = float(np.clip(_spacing(x), 0.01, 0.1))
     n = int(math.floor((x[-1] - x[0]) / dx)) + 1
     xu = x[0] + dx * np.arange(n)
     return xu, np.interp(xu, x, z), dx
@@ -717,6 +733,38 @@ class _Scanner:
         return float(gain[i, j]), float(self.x[self.lo + j]), int(ms[i]), list(extras[i])
 
 
+#: Largest number of trapezoids (length, ramp) scanned in one pass [-].
+_JOINT_ROWS = 2500
+
+
+def _joint_trapezoids(scan, m_min, m_max):
+    """Best trapezoid over lengths and ramps together: (gain, start [m], m, extra).
+
+    Every length and ramp in samples if there are at most ``_JOINT_ROWS`` of them, else on a
+    grid of ``step`` samples and then sample by sample within two steps of its best.
+    """
+    def grid(ms, ramp_range):
+        pairs = [(m, r) for m in ms for r in ramp_range(m) if 1 <= r <= m // 2]
+        best = (-1.0, 0.0, m_min, [1.0 / 3.0])
+        for i in range(0, len(pairs), 500):
+            chunk = pairs[i:i + 500]
+            best = max(best, scan.best("trapezoid", [m for m, _ in chunk],
+                                       [[(m - 2 * r) / m] for m, r in chunk]),
+                       key=lambda v: v[0])
+        return best
+
+    full = sum(m // 2 for m in range(m_min, m_max + 1))
+    step = max(1, int(math.ceil(math.sqrt(full / _JOINT_ROWS))))
+    top = grid(range(m_min, m_max + 1, step), lambda m: range(1, m // 2 + 1, step))
+    if step > 1:
+        m0 = top[2]
+        r0 = round(0.5 * m0 * (1.0 - top[3][0]))
+        top = max(top, grid(range(max(m_min, m0 - 2 * step), min(m_max, m0 + 2 * step) + 1),
+                            lambda m: range(r0 - 2 * step, r0 + 2 * step + 1)),
+                  key=lambda v: v[0])
+    return top
+
+
 def _scan(inv, x, a, b, min_length, max_length):
     """Starting points of the fit in a stretch ``[a, b]`` [m]: shape -> (start, length, extra).
 
@@ -728,8 +776,9 @@ def _scan(inv, x, a, b, min_length, max_length):
     ``min_length`` to the stretch's length plus 1 m (every 5 cm, then sample by sample within
     30 cm of the best), at every start within 1 m of the stretch, the one of largest
     likelihood gain ``(t^T R^-1 d)^2 / (t^T R^-1 t)`` (:class:`_Scanner`, no baseline); the
-    trapezoid's ramp is then scanned sample by sample at that start and length, and its
-    length again with that ramp.
+    trapezoid's ramp is then scanned sample by sample at that length and at the parabola's
+    (whose ends are the outer kinks), and the length again with each ramp; and lengths and
+    ramps together (:func:`_joint_trapezoids`).
     """
     dx = float(x[1] - x[0])
     lo = max(0, int(np.searchsorted(x, a - 1.0)))
@@ -754,16 +803,18 @@ def _scan(inv, x, a, b, min_length, max_length):
         return top
 
     best = {name: lengths(name, lambda m: []) for name in ("parabolic", "sinusoidal")}
-    gain, start, m, extra = max((lengths("trapezoid", lambda m, t=top: [t])
-                                 for top in _SCAN_TOPS), key=lambda v: v[0])
-    ramps = list(range(1, m // 2 + 1))  # the ramp's inner kinks, to the sample
-    gain, start, m, extra = max([(gain, start, m, extra), scan.best(
-        "trapezoid", [m] * len(ramps), [[(m - 2 * r) / m] for r in ramps])],
-        key=lambda v: v[0])
-    ramp = round(0.5 * m * (1.0 - extra[0]))  # the far end again, with that ramp
-    gain, start, m, extra = max([(gain, start, m, extra), lengths(
-        "trapezoid", lambda m2: [(m2 - 2 * ramp) / m2], first=max(m_min, 2 * ramp + 1))],
-        key=lambda v: v[0])
+    coarse = max((lengths("trapezoid", lambda m, t=top: [t]) for top in _SCAN_TOPS),
+                 key=lambda v: v[0])
+    trapezoids = [coarse]
+    # the parabola's ends are the trapezoid's outer kinks: its length is a second start
+    for m in {coarse[2], best["parabolic"][2]}:
+        ramps = list(range(1, m // 2 + 1))  # the ramp's inner kinks, to the sample
+        g = scan.best("trapezoid", [m] * len(ramps), [[(m - 2 * r) / m] for r in ramps])
+        ramp = round(0.5 * m * (1.0 - g[3][0]))  # the far end again, with that ramp
+        trapezoids += [g, lengths("trapezoid", lambda m2, r=ramp: [(m2 - 2 * r) / m2],
+                                  first=max(m_min, 2 * ramp + 1))]
+    trapezoids.append(_joint_trapezoids(scan, m_min, m_max))
+    gain, start, m, extra = max(trapezoids, key=lambda v: v[0])
     best["trapezoid"] = (gain, start, m, extra)
     out = {name: (v[1], v[2] * dx, v[3]) for name, v in best.items() if v[0] > 0}
     if "parabolic" in out:
@@ -793,7 +844,8 @@ def find_obstacles(profile, *, min_length=0.4, max_length=8.0, min_height=0.015,
     roughness_window : float, optional
         Length of the moving window of the roughness level estimate [m] (default 50).
     dx : float, optional
-        Resampling step [m] (default the median spacing within 0.01..0.1).
+        Resampling step [m] (default the median spacing weighted by length, within
+        0.01..0.1).
     spectrum : {"estimated", "white"} or SlopeSpectrum, optional
         Model of the roughness (:data:`SPECTRUM_MODELS`): its slope spectrum estimated from the
         profile (default; the fit is generalised least squares), white (ISO 8608 waviness 2
@@ -856,6 +908,11 @@ def find_obstacles(profile, *, min_length=0.4, max_length=8.0, min_height=0.015,
     candidates = _matched_filter(inv, level, dx, templates, threshold, min_height, x)
     # 2. strongest first; one candidate per stretch of road
     taken = _stretches(candidates, grow=not spec.white)
+
+    def kept(ob):
+        return ob is not None and ob.height >= min_height and ob.score >= threshold \
+            and ob.max_slope >= min_slope
+
     found = None
     if not spec.white:
         if taken and not given:  # the roughness spectrum again, away from the candidates
@@ -868,8 +925,9 @@ def find_obstacles(profile, *, min_length=0.4, max_length=8.0, min_height=0.015,
         fits = [_fit_gls(x, z, level, inv, a, b, min_length, max_length, threshold)
                 for a, b, _ in taken]
         residual = d.copy()
-        for _, (i0, slopes) in fits:
-            residual[i0:i0 + slopes.size] -= slopes
+        for ob, (i0, slopes) in fits:  # the obstacles found out of the road
+            if kept(ob):
+                residual[i0:i0 + slopes.size] -= slopes
         if whitened_kurtosis(residual, level, dx, spec) <= KURTOSIS_LIMIT:
             found = [ob for ob, _ in fits]
         else:  # not Gaussian where whitened: the white method (ordinary least squares)
@@ -879,8 +937,7 @@ def find_obstacles(profile, *, min_length=0.4, max_length=8.0, min_height=0.015,
     if found is None:  # 3. ordinary least squares of every shape for every candidate
         found = [_fit_candidate(x, z, level, a, b, min_length, max_length)
                  for a, b, _ in taken]
-    found = [ob for ob in found if ob is not None and ob.height >= min_height
-             and ob.score >= threshold and ob.max_slope >= min_slope]
+    found = [ob for ob in found if kept(ob)]
     found.sort(key=lambda o: o.start)
     kept = []
     for ob in found:  # a fit may have grown onto its neighbour's place: keep the stronger
@@ -952,7 +1009,7 @@ def _fit_gls(x, z, level, inv, a, b, min_length, max_length, threshold):
             continue
         fit = win.fit(name, starts[name], min_length, max_length, (dx, dx, 0.02),
                       xatol=2e-4, fatol=1e-3 * float(level[centre0]) * dx + 1e-12 * win.dd,
-                      maxiter=600)
+                      maxiter=600, restarts=2)
         if fit is not None:
             fits[name] = fit
     chosen = _best_fit(x, level, win, fits)
