@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import bumpsim
+import bumpsim.integrators  # noqa: F401  (registers bumpsim.integrators.exact)
 
 from reference_ivp import reference_solution
 

@@ -1,254 +1,410 @@
-"""Exact (matrix-exponential) integration of the half car with unilateral tyre contact.
+"""Exact (matrix-exponential) integration of any :class:`bumpsim.system.MechanicalSystem` with
+unilateral point tyres and piecewise-linear suspension elements, at constant speed.
 
-Between two contact switches the equations of motion (paper Eq. 1)
+Between two switches the equations of motion
 
     M q'' + C(c) q' + K(c) q = F(t, c)
 
-are linear with constant coefficients. The road is piecewise linear in ``x`` (SPEC 3) and the
-speed is constant, so between two instants at which an axle passes a road sample the tyre load
-``Kt_i Z_i(t) + Ct_i dZ_i/dt`` is affine in time, and the airborne load ``-Fst_i`` is constant.
-With the state ``x = [q, q']`` and the input ``w(t) = [F3, F4]`` (the wheel rows of ``F``),
+are linear with constant coefficients (``c`` the switch state: contact of each tyre, stop and
+damper state of each element, as in :mod:`bumpsim.integrators.newmark`). The road is piecewise
+linear in ``x`` and the speed ``V`` constant, so between two instants at which some tyre passes
+a road sample the load of a tyre in contact, ``w_i = Kt_i Z_i + Ct_i V S_i``, is affine in
+time; airborne it is ``-Fst_i``, on a stop the element adds the constant ``+-k c g``. With the
+augmented state
 
-    x' = A x + B w,     A = [[0, I], [-M^-1 K, -M^-1 C]],     B = [[0], [M^-1 E]]
+    y = [q, q', w0_1..w0_nt, w1_1..w1_nt, 1],   w0_i' = w1_i,  w1_i' = 0,
 
-(``E`` puts the two inputs on the wheel rows), and on a piece of length ``h`` with
-``w(t0 + s) = w0 + w1 s`` the solution is exact:
+the system is ``y' = Abar(c) y`` and a piece of length ``h`` is exactly
+``y(h) = e^{Abar h} y(0)`` (the block-triangular exponential of Van Loan 1978, "Computing
+integrals involving the matrix exponential", IEEE Trans. Autom. Control 23(3), with the affine
+input as states). Pieces end wherever a tyre passes a road sample (and, for output, at every
+grid instant); pieces longer than ``1 / (2 rho)`` (``rho`` the spectral radius of the
+stiffest switch state) are split, so that the Taylor sum of the exponential converges to
+round-off in :data:`~bumpsim.integrators._exact_kernel.TAYLOR_ORDER` terms. Propagators are
+computed by the compiled loop itself when a (switch state, piece length) pair is met first, and
+cached per vehicle (:class:`ExactModel`), across crossings.
 
-    x(t0 + h) = Phi x(t0) + Gamma0 w0 + Gamma1 w1
-    Phi = e^{A h},  Gamma0 = int_0^h e^{A (h - s)} B ds,  Gamma1 = int_0^h e^{A (h - s)} B s ds
+Switches follow the rules of the Newmark kernel (lift-off when ``Fc <= 0``; re-contact when
+the compression ``delta`` rises through zero once the tyre has cleared the road; before that a
+grazing re-contact when the force it would exert rises through zero; stops when ``s - cb`` or
+``s + cr`` changes sign, dampers when ``s'`` does), in their continuous form: the tyre counts
+as cleared from the instant ``delta`` reaches zero (located like a switch) rather than at the
+next step end. Inside a piece the solution is the Taylor polynomial of ``y`` about the piece
+start, so every event function is a scalar polynomial there; an event function whose cubic
+Hermite interpolant (values and rates at the piece ends) comes near its switching side is
+sampled at 17 points and its first root refined by Illinois regula falsi to a bracket of
+1e-13 s. The switch is placed at the bracket end past the root.
 
-All three blocks come out of one exponential of a block-triangular matrix (Van Loan 1978,
-"Computing integrals involving the matrix exponential", IEEE Trans. Autom. Control 23(3)):
-
-    expm([[A, B, 0], [0, 0, I], [0, 0, 0]] h) = [[Phi, Gamma0, Gamma1], [0, I, h I], [0, 0, I]]
-
-a 12 x 12 exponential (8 states, 2 inputs, 2 input rates).
-
-Pieces end at every grid instant (one output row each, as the Newmark kernel) and wherever
-either axle passes a road sample. The propagators ``[Phi | Gamma0 | Gamma1]`` are cached by
-contact state and piece length rounded to 1e-13 s; on a uniformly sampled road at constant
-speed only a handful of lengths occur. A compiled loop (numba) marches the pieces with the
-cached propagators and hands back to Python whenever a piece needs a propagator not yet
-computed or an event function changes sign over it.
-
-Contact switches (SPEC 4, the rules of :mod:`bumpsim.integrators.newmark`): lift-off when the
-contact force ``Fc_i = Fst_i + Kt_i (Z_i - z_i) + Ct_i (Z_i' - z_i')`` reaches zero;
-re-contact when the tyre compression ``delta_i = Fst_i / Kt_i + Z_i - z_i`` rises through zero
-once the airborne tyre has cleared the road (``delta_i <= 0`` at a piece end, "armed"), or,
-before that, when the force it would exert rises through zero (a grazing lift-off). Inside a
-piece the event functions are smooth functions of time on the exact solution; their roots are
-located by the Illinois variant of regula falsi, each trial being an exact propagation from
-the piece start, to a bracket of 1e-13 s. The switch is placed at the bracket end past the root
-(so a lift-off leaves ``Fc <= 0``, a re-contact ``delta >= 0``), the state is continuous across
-it, the acceleration is recomputed from equilibrium with the new contact state, and the piece
-is finished with the remaining length.
+:func:`integrate` writes rows like the Newmark kernel (``simulate(..., method="exact")``);
+:func:`crossing_metrics` marches only the road-sample pieces and accumulates the per-tyre
+metrics of a study row inside the loop (no rows).
 """
 from __future__ import annotations
 
+import math
+from collections import OrderedDict
+
 import numpy as np
-from numba import njit
 from scipy.linalg import expm
 
-from .newmark import KernelOutput
+from . import _exact_kernel as _k
+from .newmark import KernelOutput, as_system
 
-__all__ = ["integrate", "propagator", "state_space"]
+__all__ = ["integrate", "crossing_metrics", "ExactModel", "propagator", "augmented_matrix",
+           "H_RHO", "H_QUANTUM"]
 
-LIFTOFF = 0
-LANDING = 1
-
-H_QUANTUM = 1e-13        # [s] piece lengths are rounded to this for the propagator cache
-ROOT_BRACKET = 1e-13     # [s] width at which the switch-instant bracket is accepted
-MAX_SWITCHES_PER_PIECE = 16
-
-
-# ----------------------------------------------------------------------------- the linear pieces
-def state_space(vehicle, contact):
-    """State-space matrices ``A`` (8, 8) and ``B`` (8, 2) of paper Eq. 1 for one contact state.
-
-    Parameters
-    ----------
-    vehicle : bumpsim.Vehicle
-        Half-car parameters.
-    contact : (bool, bool)
-        Whether the front and rear tyre touch the road.
-
-    Returns
-    -------
-    A : ndarray, shape (8, 8)
-        ``[[0, I], [-M^-1 K, -M^-1 C]]`` [1/s, 1/s^2].
-    B : ndarray, shape (8, 2)
-        Input matrix [1/kg, 1/(kg m)]: the wheel-row loads ``[F3, F4]`` [N] enter the wheel
-        accelerations.
-    """
-    m = np.diag(vehicle.mass_matrix())
-    K = vehicle.stiffness_matrix(contact)
-    C = vehicle.damping_matrix(contact)
-    A = np.zeros((8, 8))
-    A[:4, 4:] = np.eye(4)
-    A[4:, :4] = -K / m[:, None]
-    A[4:, 4:] = -C / m[:, None]
-    B = np.zeros((8, 2))
-    B[6, 0] = 1.0 / m[2]
-    B[7, 1] = 1.0 / m[3]
-    return A, B
+H_RHO = 0.5
+"""Longest piece as a fraction of ``1 / rho`` [-] (``rho`` [1/s] the largest modulus of the
+eigenvalues of the stiffest switch state)."""
+H_QUANTUM = 1e-13
+"""Piece lengths are rounded to this for the propagator cache [s]."""
+MIN_USES = 3
+"""A piece length met fewer times than this in a crossing, and not cached yet, is propagated
+by its Taylor polynomial instead of getting a cached propagator [-]."""
+CACHE_SLOTS = 64
+"""Switch states whose propagators are kept at once, per vehicle [-]."""
+MAX_MODELS = 8
+"""Vehicles whose caches are kept at once in a process [-]."""
 
 
-def propagator(A, B, h):
-    """The exact propagator ``[Phi | Gamma0 | Gamma1]`` over a piece of length ``h``.
-
-    ``x(t0 + h) = Phi x(t0) + Gamma0 w0 + Gamma1 w1`` for ``x' = A x + B (w0 + w1 s)``, from one
-    exponential of Van Loan's (1978) block-triangular matrix.
+def augmented_matrix(system, contact=None, stops=None, dampers=None) -> np.ndarray:
+    """The matrix ``Abar`` of ``y' = Abar y`` for one switch state (see the module docstring).
 
     Parameters
     ----------
-    A : ndarray, shape (n, n)
-    B : ndarray, shape (n, p)
-    h : float
-        Piece length [s], >= 0.
+    system : bumpsim.system.MechanicalSystem or a vehicle with ``.system()``
+    contact : sequence of bool, optional
+        Contact of each tyre (default all in contact).
+    stops : sequence of int, optional
+        Stop state of each element: 0 free, 1 bump stop, -1 rebound stop (default free).
+    dampers : sequence of int, optional
+        Damper state of each element: 0 compression, 1 extension (default compression).
 
     Returns
     -------
-    ndarray, shape (n, n + 2 p)
+    ndarray, shape (2n + 2 nt + 1, 2n + 2 nt + 1)
+        [1/s] on the rate rows, [1/kg, 1/(kg m^2)] on the load columns.
     """
-    n, p = B.shape
-    big = np.zeros((n + 2 * p, n + 2 * p))
-    big[:n, :n] = A * h
-    big[:n, n:n + p] = B * h
-    big[n:n + p, n + p:] = np.eye(p) * h
-    E = expm(big)                                   # Van Loan (1978), Theorem 1
-    return np.ascontiguousarray(E[:n, :])
+    model = ExactModel.of(as_system(system))
+    nt, ne = model.nt, model.ne
+    c = np.ones(nt, dtype=np.bool_) if contact is None else np.asarray(contact, dtype=np.bool_)
+    st = np.zeros(ne, dtype=np.int64) if stops is None else np.asarray(stops, dtype=np.int64)
+    dm = np.zeros(ne, dtype=np.int64) if dampers is None else np.asarray(dampers,
+                                                                          dtype=np.int64)
+    return model.abar(c, st, dm)
 
 
-# ----------------------------------------------------------------------------- compiled march
-@njit(cache=True, inline="always", error_model="numpy")
-def _inputs(j, c, s, Zs, Sl, V, Kt, Ct, Fst, w):
-    """Input ``[w0, w1]`` of piece ``j`` re-based at ``s`` [s] into its start, into ``w[8:12]``
-    (contact: ``Kt Z + Ct Z'`` and its rate; airborne: ``-Fst``, paper Eq. 4)."""
-    for a in range(2):
-        if c[a]:
-            w[8 + a] = Kt[a] * (Zs[j, a] + Sl[j, a] * V * s) + Ct[a] * V * Sl[j, a]
-            w[10 + a] = Kt[a] * V * Sl[j, a]
+def propagator(A, h) -> np.ndarray:
+    """``e^{A h}`` by ``scipy.linalg.expm`` (Pade, scaling and squaring): the independent
+    reference of the kernel's Taylor propagators. ``h`` [s]."""
+    return expm(np.asarray(A) * float(h))
+
+
+class ExactModel:
+    """A :class:`~bumpsim.system.MechanicalSystem` in the arrays of the compiled loop, with the
+    switch-state and propagator caches that persist across crossings of the vehicle.
+
+    Use :meth:`of` to share one model per vehicle in a process.
+    """
+
+    _models = OrderedDict()
+
+    @classmethod
+    def of(cls, system):
+        key = _fingerprint(system)
+        m = cls._models.get(key)
+        if m is None:
+            m = cls(system)
+            cls._models[key] = m
+            while len(cls._models) > MAX_MODELS:
+                cls._models.popitem(last=False)
         else:
-            w[8 + a] = -Fst[a]
-            w[10 + a] = 0.0
+            cls._models.move_to_end(key)
+        return m
+
+    def __init__(self, system):
+        s = system
+        n = s.n_dof
+        tyres = s.tyres
+        nt = len(tyres)
+        els = s.elements
+        ne = len(els)
+        self.system = s
+        self.n, self.nt, self.ne = n, nt, ne
+        self.m = 2 * n + 2 * nt + 1
+        self.Minv = np.ascontiguousarray(np.linalg.inv(s.mass))
+        self.Kb = np.ascontiguousarray(s.stiffness)
+        self.Cb = np.ascontiguousarray(s.damping)
+        self.tdof = np.array([t.dof for t in tyres], dtype=np.int64)
+        self.Kt = np.array([t.stiffness for t in tyres], dtype=float)
+        self.Ct = np.array([t.damping for t in tyres], dtype=float)
+        self.Fst = np.array([t.static_load for t in tyres], dtype=float)
+        self.toff = np.array([t.offset for t in tyres], dtype=float)
+        self.eg = np.array([e.g for e in els], dtype=float).reshape(ne, n)
+        self.ekb = np.array([e.bump_stiffness if e.has_bump_stop else 0.0 for e in els])
+        self.ecb = np.array([e.bump_clearance if e.has_bump_stop else 0.0 for e in els])
+        self.ekr = np.array([e.rebound_stiffness if e.has_rebound_stop else 0.0 for e in els])
+        self.ecr = np.array([e.rebound_clearance if e.has_rebound_stop else 0.0 for e in els])
+        self.edc = np.array([e.damping_rebound - e.damping for e in els], dtype=float)
+        self._elements = (self.eg, self.ecb, self.ekb, self.ecr, self.ekr, self.edc)
+        # scratch
+        m = self.m
+        self._scratch = (np.zeros((n, n)), np.zeros((n, n)), np.zeros(n),
+                         np.zeros((m, m)), np.zeros((m, m)), np.zeros(m), np.zeros(m))
+        # switch-state cache
+        self.keys = np.full(CACHE_SLOTS, -1, dtype=np.int64)
+        self.meta = np.zeros(2, dtype=np.int64)
+        self.Abar = np.zeros((CACHE_SLOTS, m, m))
+        self.lengths = {}
+        self._alloc(16)
+        self.rho = self._spectral_radius()
+        self.h_max = H_RHO / self.rho
+
+    # ------------------------------------------------------------------ caches
+    def _alloc(self, nlen):
+        m, n, nt = self.m, self.n, self.nt
+        ng = _k.GL4_X.size
+        old = getattr(self, "have", None)
+        have = np.zeros((CACHE_SLOTS, nlen), dtype=np.bool_)
+        P = np.zeros((CACHE_SLOTS, nlen, 2 * n, m))
+        I1 = np.zeros((CACHE_SLOTS, nlen, nt, m))
+        GR = np.zeros((CACHE_SLOTS, nlen, ng, nt, m))
+        if old is not None:
+            k = old.shape[1]
+            have[:, :k] = old
+            P[:, :k] = self.P
+            I1[:, :k] = self.I1
+            GR[:, :k] = self.GR
+        self.have, self.P, self.I1, self.GR = have, P, I1, GR
+
+    def length_indices(self, hlen):
+        """Cache index of each piece length [s] (``-1``: propagate by Taylor polynomial)."""
+        q = np.rint(hlen / H_QUANTUM).astype(np.int64)
+        uq, inv, counts = np.unique(q, return_inverse=True, return_counts=True)
+        idx = np.full(uq.size, -1, dtype=np.int64)
+        for k, (qq, cnt) in enumerate(zip(uq.tolist(), counts.tolist())):
+            i = self.lengths.get(qq)
+            if i is None and cnt >= MIN_USES:
+                i = len(self.lengths)
+                self.lengths[qq] = i
+            if i is not None:
+                idx[k] = i
+        if len(self.lengths) > self.have.shape[1]:
+            self._alloc(max(2 * self.have.shape[1], len(self.lengths)))
+        # the cached length is the rounded one (moves a piece end by at most 5e-14 s)
+        return np.ascontiguousarray(idx[inv.ravel()])
+
+    def _state_arrays(self, c, st, dm):
+        return (np.asarray(c, dtype=np.bool_), np.asarray(st, dtype=np.int64),
+                np.asarray(dm, dtype=np.int64))
+
+    def slot(self, c, st, dm):
+        """Cache slot of a switch state (built if new)."""
+        c, st, dm = self._state_arrays(c, st, dm)
+        Ks, Cs, f = self._scratch[:3]
+        return _k.find_slot(0, c, st, dm, self.keys, self.meta, self.have, self.Minv, self.Kb,
+                            self.Cb, self.tdof, self.Kt, self.Ct, self.Fst, *self._elements, self.Abar,
+                            Ks, Cs, f, self.n)
+
+    def abar(self, c, st, dm):
+        """A copy of ``Abar`` of one switch state."""
+        return self.Abar[self.slot(c, st, dm)].copy()
+
+    def _spectral_radius(self):
+        """Largest eigenvalue modulus [1/s] over the stiffest states: all tyres in contact with
+        every stop engaged and the dampers in extension, the linear state, all airborne."""
+        nt, ne = self.nt, self.ne
+        cands = [(np.ones(nt), np.zeros(ne), np.zeros(ne)),
+                 (np.ones(nt), np.where(self.ekb > 0, 1, np.where(self.ekr > 0, -1, 0)),
+                  (self.edc != 0).astype(int)),
+                 (np.ones(nt), np.where(self.ekr > 0, -1, np.where(self.ekb > 0, 1, 0)),
+                  (self.edc != 0).astype(int)),
+                 (np.zeros(nt), np.zeros(ne), (self.edc != 0).astype(int))]
+        rho = 0.0
+        n = self.n
+        for c, st, dm in cands:
+            A = self.abar(c, st, dm)[:2 * n, :2 * n]
+            rho = max(rho, float(np.max(np.abs(np.linalg.eigvals(A)))))
+        # reset the cache so that slot 0 is free for the crossing's start state
+        self.keys[:] = -1
+        self.meta[:] = 0
+        return rho
+
+    # ------------------------------------------------------------------ the march
+    def march(self, pieces, q0, *, rows=None, n_segments=0, event_capacity=256):
+        """Run the compiled loop over ``pieces`` (:func:`_pieces`) from ``q0`` at rest.
+
+        With ``rows`` (the grid size), returns the :class:`KernelOutput`; else the metrics
+        arrays ``(acc, dseg, nlift)`` (see :func:`bumpsim.integrators._exact_kernel.march`).
+        """
+        n, nt, ne, m = self.n, self.nt, self.ne, self.m
+        hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V = pieces
+        y = np.zeros(m)
+        y[:n] = q0
+        c = np.ones(nt, dtype=np.bool_)
+        armed = np.zeros(nt, dtype=np.bool_)
+        s0 = self.eg @ np.asarray(q0, dtype=float) if ne else np.zeros(0)
+        st = np.zeros(ne, dtype=np.int64)
+        st[(self.ekb > 0) & (s0 > self.ecb)] = 1
+        st[(self.ekr > 0) & (s0 < -self.ecr)] = -1
+        dm = np.zeros(ne, dtype=np.int64)
+        evtrig = np.zeros(nt + 3 * ne, dtype=np.bool_)
+        acc = np.zeros((nt, 6))
+        acc[:, 4] = -np.inf
+        acc[:, 5] = np.inf
+        dseg = np.zeros((nt, max(int(n_segments), 1)))
+        nlift = np.zeros(nt, dtype=np.int64)
+        ist = np.zeros(4, dtype=np.int64)
+        K = _k.TAYLOR_ORDER
+        work = (y, np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m), np.zeros((K + 1, m)),
+                np.zeros(K + 1), np.zeros(K + 1), np.zeros(2 * _k.N_SAMPLES + 2))
+        Ks, Cs, f, T, T2, r, r2 = self._scratch
+        cap = int(event_capacity) + _k.MAX_SWITCHES_PER_PIECE + 1
+        nrows = (int(rows) if rows else 0)
+        out = _row_arrays(nrows + cap if rows else 1, n, nt, ne)
+        ev = (np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int8),
+              np.empty(cap, dtype=np.int64))
+        j = 0
+        tag = (0,) * n
+        while True:
+            status = _k.march(j, hlen.size, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
+                              self.Minv, self.Kb, self.Cb, self.tdof, self.Kt, self.Ct,
+                              self.Fst, *self._elements, self.keys, self.meta, self.Abar,
+                              self.have, self.P, self.I1, self.GR, _k.GL4_X, _k.GL4_W,
+                              *work, Ks, Cs, f, T, T2, r, r2,
+                              c, armed, st, dm, evtrig, acc, dseg, nlift, ist,
+                              bool(rows), *out, *ev, tag)
+            if status == _k.DONE:
+                break
+            # out of room for switches: grow and resume at the piece the loop stopped at
+            j = int(ist[3])
+            cap *= 4
+            out = _grow(out, nrows + cap)
+            ev = _grow(ev, cap)
+        if not rows:
+            return acc, dseg, nlift
+        mrow, nev = int(ist[1]), int(ist[2])
+        T_, Q, QD, QDD, ZR, SR, FC, CT, ES, SW = (a[:mrow] for a in out)
+        ev_item, ev_kind, ev_row = (a[:nev] for a in ev)
+        is_tyre = ev_item < nt
+        is_el = ~is_tyre
+        el_index = np.where(ev_item[is_el] < nt + 2 * ne, (ev_item[is_el] - nt) // 2,
+                            ev_item[is_el] - nt - 2 * ne)
+        return KernelOutput(t=T_, q=Q, qdot=QD, qddot=QDD, road=ZR, slope=SR, force=FC,
+                            contact=CT, stop=ES, is_switch=SW,
+                            event_axle=ev_item[is_tyre].astype(np.int8),
+                            event_kind=ev_kind[is_tyre], event_row=ev_row[is_tyre],
+                            element_index=el_index.astype(np.int64),
+                            element_kind=ev_kind[is_el], element_row=ev_row[is_el])
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _apply(P, w, out):
-    for i in range(8):
-        acc = 0.0
-        for k in range(12):
-            acc += P[i, k] * w[k]
-        out[i] = acc
+def _fingerprint(s):
+    parts = [s.mass.tobytes(), s.stiffness.tobytes(), s.damping.tobytes(), repr(s.tyres),
+             repr(s.elements)]
+    return hash(tuple(parts))
 
 
-@njit(cache=True, error_model="numpy")
-def _write_row(m, t, x, c, Z1, S1, Z2, S2, switch, V, Kt, Ct, Fst, Mv, K_all, C_all,
-               T, Q, QD, QDD, ZR, SR, FC, CT, SW):
-    """Row ``m``: state, the acceleration from equilibrium ``M^-1 (F - C v - K u)`` with the
-    current contact state and the road ahead, road, contact force (SPEC 4), flags."""
-    s = c[0] * 2 + c[1]
-    T[m] = t
-    Zr = (Z1, Z2)
-    Sr = (S1, S2)
-    for i in range(4):
-        Q[m, i] = x[i]
-        QD[m, i] = x[4 + i]
-    for i in range(4):
-        f = 0.0
-        if i >= 2:
-            a = i - 2
-            if c[a]:
-                f = Kt[a] * Zr[a] + Ct[a] * V * Sr[a]
-            else:
-                f = -Fst[a]
-        for k in range(4):
-            f -= K_all[s, i, k] * x[k] + C_all[s, i, k] * x[4 + k]
-        QDD[m, i] = f / Mv[i]
-    for a in range(2):
-        ZR[m, a] = Zr[a]
-        SR[m, a] = Sr[a]
-        f = Fst[a] + Kt[a] * (Zr[a] - x[2 + a]) + Ct[a] * (V * Sr[a] - x[6 + a])
-        FC[m, a] = f if (c[a] and f > 0.0) else 0.0
-        CT[m, a] = c[a]
-    SW[m] = switch
+def _row_arrays(rows, n, nt, ne):
+    return (np.empty(rows), np.empty((rows, n)), np.empty((rows, n)), np.empty((rows, n)),
+            np.empty((rows, nt)), np.empty((rows, nt)), np.empty((rows, nt)),
+            np.empty((rows, nt), dtype=np.int8), np.empty((rows, ne), dtype=np.int8),
+            np.empty(rows, dtype=np.bool_))
 
 
-@njit(cache=True, error_model="numpy")
-def _end_events(j, c, armed, x, s, Zs, Sl, V, Kt, Ct, Fst, trig):
-    """Event functions of piece ``j`` at ``s`` [s] from its start for state ``x``; ``trig[a]``
-    set where axle ``a`` switches by then (lift-off ``Fc <= 0``; re-contact ``delta > 0`` once
-    armed, or the would-be force ``> 0`` before). Returns whether any axle triggered."""
-    any_ = False
-    for a in range(2):
-        Z = Zs[j, a] + Sl[j, a] * V * s
-        rate = V * Sl[j, a] - x[6 + a]
-        if c[a]:
-            trig[a] = Fst[a] + Kt[a] * (Z - x[2 + a]) + Ct[a] * rate <= 0.0
-        else:
-            d = Fst[a] / Kt[a] + Z - x[2 + a]
-            trig[a] = d > 0.0 and (armed[a] != 0 or Kt[a] * d + Ct[a] * rate > 0.0)
-        any_ = any_ or trig[a]
-    return any_
+def _grow(arrays, size):
+    out = []
+    for a in arrays:
+        b = np.empty((size,) + a.shape[1:], dtype=a.dtype)
+        k = min(a.shape[0], size)
+        b[:k] = a[:k]
+        out.append(b)
+    return tuple(out)
 
 
-@njit(cache=True, error_model="numpy")
-def _march(j, x, c, armed, P, have, lidx, hlen, Zs, Sl, grid_end, RZ, RS, t_b, V, Kt, Ct,
-           Fst, Mv, K_all, C_all, T, Q, QD, QDD, ZR, SR, FC, CT, SW, m):
-    """Advance over pieces ``j, j+1, ...`` with cached propagators until the last piece, a
-    piece whose propagator is missing (status 2) or a piece over which an event function
-    changes sign (status 1). ``x``, ``armed`` are updated in place; returns
-    ``(j, status, m)`` with ``x`` the state at the start of piece ``j``."""
-    npieces = lidx.shape[0]
-    w = np.empty(12)
-    xn = np.empty(8)
-    trig = np.zeros(2, dtype=np.bool_)
-    while j < npieces:
-        s = c[0] * 2 + c[1]
-        li = lidx[j]
-        if not have[s, li]:
-            return j, 2, m
-        for i in range(8):
-            w[i] = x[i]
-        _inputs(j, c, 0.0, Zs, Sl, V, Kt, Ct, Fst, w)
-        _apply(P[s, li], w, xn)
-        if _end_events(j, c, armed, xn, hlen[j], Zs, Sl, V, Kt, Ct, Fst, trig):
-            return j, 1, m
-        for i in range(8):
-            x[i] = xn[i]
-        for a in range(2):
-            if not c[a] and armed[a] == 0:
-                Z = Zs[j, a] + Sl[j, a] * V * hlen[j]
-                if Fst[a] / Kt[a] + Z - x[2 + a] <= 0.0:
-                    armed[a] = 1
-        if grid_end[j]:
-            _write_row(m, t_b[j + 1], x, c, RZ[j + 1, 0], RS[j + 1, 0], RZ[j + 1, 1],
-                       RS[j + 1, 1], False, V, Kt, Ct, Fst, Mv, K_all, C_all,
-                       T, Q, QD, QDD, ZR, SR, FC, CT, SW)
-            m += 1
-        j += 1
-    return j, 0, m
+# ----------------------------------------------------------------------------- the pieces
+def _merge(times, is_grid):
+    """Sorted boundaries: instants within 1e-12 s (relative) of one another are merged into
+    one, at the grid instant among them if there is one."""
+    order = np.argsort(times, kind="stable")
+    t = times[order]
+    g = is_grid[order]
+    close = np.diff(t) <= 1e-12 * np.maximum(1.0, t[1:])
+    run = np.concatenate([[0], np.cumsum(~close)])
+    first = np.concatenate([[0], np.flatnonzero(~close) + 1])
+    tr = t[first].copy()
+    gr = np.zeros(first.size, dtype=bool)
+    gi = np.flatnonzero(g)
+    tr[run[gi]] = t[gi]
+    gr[run[gi]] = True
+    return tr, gr
 
 
-# ----------------------------------------------------------------------------- the front
-def _boundaries(t_grid, kinks):
-    """Piece boundaries: the grid instants and the road-sample instants strictly inside the
-    run, a sample instant within 1e-12 s (relative) of a grid instant or another sample
-    instant merged into it. Returns the instants and whether each is a grid instant."""
-    t_end = t_grid[-1]
-    kinks = np.sort(kinks[(kinks > 0.0) & (kinks < t_end)])
-    if kinks.size:
-        eps = 1e-12 * np.maximum(1.0, kinks)
-        k = np.clip(np.searchsorted(t_grid, kinks), 1, t_grid.size - 1)
-        near = np.minimum(np.abs(t_grid[k] - kinks), np.abs(kinks - t_grid[k - 1])) <= eps
-        kinks = kinks[~near]
-        if kinks.size > 1:
-            keep = np.concatenate([[True], np.diff(kinks) > 1e-12 * np.maximum(1.0, kinks[1:])])
-            kinks = kinks[keep]
-    tb = np.concatenate([t_grid, kinks])
-    is_grid = np.concatenate([np.ones(t_grid.size, bool), np.zeros(kinks.size, bool)])
-    order = np.argsort(tb, kind="stable")
-    return tb[order], is_grid[order]
+def _pieces(model, roads, V, x0, t_end, t_grid=None, edges=None):
+    """Piece arrays of one crossing for :meth:`ExactModel.march`.
+
+    ``roads`` per tyre ``(x, z)``; tyre ``i`` at ``x0 + V t - offset_i``. Boundaries: the
+    instants at which each tyre passes a road sample or a D(%) segment edge (``edges`` [m],
+    the same for every tyre), the grid instants (``t_grid``), then pieces longer than
+    ``model.h_max`` split evenly.
+    """
+    nt = model.nt
+    toff = model.toff
+    ts = [np.array([0.0, t_end])]
+    gs = [np.array([True, True])]
+    packed = []
+    for i, (x, z) in enumerate(roads):
+        x = np.ascontiguousarray(x, dtype=float)
+        z = np.ascontiguousarray(z, dtype=float)
+        packed.append((x, z, np.diff(z) / np.diff(x)))
+        tk = (x + toff[i] - x0) / V
+        ts.append(tk)
+        gs.append(np.zeros(tk.size, dtype=bool))
+        if edges is not None:
+            te = (np.asarray(edges, dtype=float) + toff[i] - x0) / V
+            ts.append(te)
+            gs.append(np.zeros(te.size, dtype=bool))
+    if t_grid is not None:
+        ts.append(np.asarray(t_grid, dtype=float))
+        gs.append(np.ones(len(t_grid), dtype=bool))
+    t = np.concatenate(ts)
+    g = np.concatenate(gs)
+    inside = (t >= 0.0) & (t <= t_end)
+    tb, isg = _merge(t[inside], g[inside])
+    # split long pieces evenly
+    h = np.diff(tb)
+    nsub = np.maximum(np.ceil(h / model.h_max - 1e-9).astype(np.int64), 1)
+    if np.any(nsub > 1):
+        start = np.repeat(tb[:-1], nsub)
+        frac = np.arange(nsub.sum()) - np.repeat(np.cumsum(nsub) - nsub, nsub)
+        sub = start + np.repeat(h / nsub, nsub) * frac
+        last = np.repeat(np.arange(h.size), nsub)
+        g_sub = np.where(frac == 0, isg[:-1][last], False)
+        tb = np.append(sub, tb[-1])
+        isg = np.append(g_sub, isg[-1])
+    hlen = np.diff(tb)
+    npc = hlen.size
+    xa = x0 + V * tb[:-1]
+    xm = x0 + V * 0.5 * (tb[:-1] + tb[1:])
+    Zs = np.empty((npc, nt))
+    Sl = np.empty((npc, nt))
+    RZ = np.empty((npc + 1, nt))
+    RS = np.empty((npc + 1, nt))
+    for i, (px, pz, ps) in enumerate(packed):
+        Zs[:, i], Sl[:, i] = _road_on_pieces(px, pz, ps, xa - toff[i], xm - toff[i])
+        RZ[:npc, i] = Zs[:, i]
+        RS[:npc, i] = Sl[:, i]
+        RZ[0, i], RS[0, i] = _road_at(px, pz, ps, x0 - toff[i])
+        RZ[npc, i], RS[npc, i] = _road_at(px, pz, ps, x0 + V * tb[-1] - toff[i])
+    sid = np.full((npc, nt), -1, dtype=np.int64)
+    if edges is not None:
+        e = np.asarray(edges, dtype=float)
+        for i in range(nt):
+            k = np.searchsorted(e, xm - toff[i], side="right") - 1
+            ok = (k >= 0) & (k < e.size - 1)
+            sid[ok, i] = k[ok]
+    lidx = model.length_indices(hlen)
+    hq = np.where(lidx >= 0, np.rint(hlen / H_QUANTUM) * H_QUANTUM, hlen)
+    return (np.ascontiguousarray(hq), lidx, Zs, Sl, sid, isg[1:].copy(), tb, RZ, RS, float(V))
 
 
 def _road_on_pieces(px, pz, ps, xa, xm):
@@ -262,291 +418,160 @@ def _road_on_pieces(px, pz, ps, xa, xm):
 
 
 def _road_at(px, pz, ps, x):
-    """Elevation [m] and slope of the piece ahead [-] at ``x`` (the kernel's ``_road`` rule)."""
+    """Elevation [m] and slope of the piece ahead [-] at ``x`` (the Newmark kernel's rule)."""
     if x < px[0] or x >= px[-1]:
         return float(np.interp(x, px, pz)), (float(ps[0]) if x == px[0] else 0.0)
     k = min(int(np.searchsorted(px, x, side="right")) - 1, ps.size - 1)
     return float(pz[k] + ps[k] * (x - px[k])), float(ps[k])
 
 
-def integrate(vehicle, roads, speed, t_grid, x_start, q0, *, dt, beta=0.25, gamma=0.5,
+def _constant_speed(speed) -> float:
+    from ..errors import InputError
+    if np.isscalar(speed):
+        return float(speed)
+    if getattr(speed, "is_constant", False):
+        return float(speed.v[0])
+    raise InputError('method = "exact" needs a constant speed: a varying speed profile makes '
+                     'the road input Z(x(t)) non-affine in time between samples; use '
+                     'method = "newmark" for speed profiles and driver models')
+
+
+# ----------------------------------------------------------------------------- fronts
+def integrate(system, roads, speed, t_grid, x_start, q0, *, dt=None, beta=0.25, gamma=0.5,
               split_at_samples=True, event_capacity=256) -> KernelOutput:
-    """Integrate one crossing exactly, piece by piece, with located contact switches.
+    """Integrate one crossing exactly, piece by piece, with located switches.
 
     Same signature and output as :func:`bumpsim.integrators.newmark.integrate`, so that
     ``bumpsim.simulate(..., method="exact")`` can use it.
 
     Parameters
     ----------
-    vehicle : bumpsim.Vehicle
-        Half-car parameters.
-    roads : ((x1, z1), (x2, z2))
-        Road samples [m] under the front and the rear tyre, each piecewise linear between its
-        samples.
+    system : bumpsim.system.MechanicalSystem or a vehicle with ``.system()``
+        Quarter, half or full car, with or without stops, asymmetric dampers.
+    roads : sequence of (x, z)
+        Road samples [m] under each tyre, in the order of ``system.tyres``.
     speed : float
-        Forward speed V [m/s], > 0.
+        Forward speed V [m/s], > 0 (a constant :class:`bumpsim.SpeedProfile` is accepted).
     t_grid : ndarray, shape (m,)
         Output instants [s], increasing, ``t_grid[0] = 0``; one row each.
     x_start : float
-        Front-axle position at t = 0 [m]; the rear axle is a wheelbase behind it.
-    q0 : ndarray, shape (4,)
-        Initial displacements [m, rad] (velocities zero, both tyres in contact).
-    dt : float
-        Nominal grid step [s]; only the grid instants matter, the solution does not depend on
-        ``dt`` beyond where its rows are written.
-    beta, gamma : float
-        Accepted for the common integrator signature and ignored (there is no time-stepping
-        formula to tune).
-    split_at_samples : bool
-        Accepted and ignored: the pieces always end at the road samples, since the solution is
-        exact only where the load is affine in time.
+        Front-axle position at t = 0 [m]; tyre ``i`` is ``offset_i`` behind it.
+    q0 : ndarray, shape (n,)
+        Initial displacements [m, rad] (velocities zero, every tyre in contact).
+    dt : float, optional
+        Nominal grid step [s]; only the grid instants matter.
+    beta, gamma, split_at_samples
+        Accepted for the common integrator signature and ignored (no time-stepping formula;
+        pieces always end at the road samples).
     event_capacity : int
-        Initial room for switch instants; grown automatically if exceeded.
+        Initial room for switch rows; grown automatically.
 
     Returns
     -------
     KernelOutput
         One row per grid instant and per switch, in time order.
+
+    Raises
+    ------
+    InputError
+        For a varying speed profile.
     """
-    del beta, gamma, split_at_samples, dt
-    vehicle = _HalfCarView.of(vehicle)
-    (x1, z1), (x2, z2) = roads
-    x1, z1, x2, z2 = (np.ascontiguousarray(a, dtype=float) for a in (x1, z1, x2, z2))
-    s1 = np.diff(z1) / np.diff(x1)
-    s2 = np.diff(z2) / np.diff(x2)
+    del dt, beta, gamma, split_at_samples
+    sys_ = as_system(system)
+    if len(roads) != len(sys_.tyres):
+        raise ValueError(f"{len(sys_.tyres)} tyres need {len(sys_.tyres)} road lines, "
+                         f"got {len(roads)}")
+    V = _constant_speed(speed)
+    model = ExactModel.of(sys_)
     t_grid = np.ascontiguousarray(t_grid, dtype=float)
-    V = float(speed)
-    L = vehicle.wheelbase
-    x0 = float(x_start)
-    Mv = np.diag(vehicle.mass_matrix()).copy()
-    states = [(c1, c2) for c1 in (False, True) for c2 in (False, True)]   # index 2 c1 + c2
-    K_all = np.array([vehicle.stiffness_matrix(c) for c in states])
-    C_all = np.array([vehicle.damping_matrix(c) for c in states])
-    AB = [state_space(vehicle, c) for c in states]
-    Kt = np.array([vehicle.Kt1, vehicle.Kt2])
-    Ct = np.array([vehicle.Ct1, vehicle.Ct2])
-    Fst = np.array(vehicle.static_loads, dtype=float)
-
-    # pieces: between grid instants and the instants either axle passes a road sample
-    kinks = np.concatenate([(x1 - x0) / V, (x2 + L - x0) / V])
-    t_b, is_grid = _boundaries(t_grid, kinks)
-    hlen = np.diff(t_b)
-    grid_end = is_grid[1:].copy()
-    xa = x0 + V * t_b[:-1]
-    xm = x0 + V * 0.5 * (t_b[:-1] + t_b[1:])
-    Zs = np.empty((hlen.size, 2))
-    Sl = np.empty((hlen.size, 2))
-    Zs[:, 0], Sl[:, 0] = _road_on_pieces(x1, z1, s1, xa, xm)
-    Zs[:, 1], Sl[:, 1] = _road_on_pieces(x2, z2, s2, xa - L, xm - L)
-    # road at the rows: that of the piece ahead; at the last instant, the kernel's rule
-    RZ = np.empty((t_b.size, 2))
-    RS = np.empty((t_b.size, 2))
-    RZ[:-1], RS[:-1] = Zs, Sl
-    xe = x0 + V * t_b[-1]
-    RZ[-1, 0], RS[-1, 0] = _road_at(x1, z1, s1, xe)
-    RZ[-1, 1], RS[-1, 1] = _road_at(x2, z2, s2, xe - L)
-    RZ[0, 0], RS[0, 0] = _road_at(x1, z1, s1, x0)
-    RZ[0, 1], RS[0, 1] = _road_at(x2, z2, s2, x0 - L)
-
-    # propagator cache by (contact state, length rounded to H_QUANTUM)
-    quanta, lidx = np.unique(np.rint(hlen / H_QUANTUM).astype(np.int64), return_inverse=True)
-    lidx = np.ascontiguousarray(lidx.ravel(), dtype=np.int64)
-    P = np.zeros((4, quanta.size, 8, 12))
-    have = np.zeros((4, quanta.size), dtype=np.bool_)
-
-    cap = max(int(event_capacity), 16)
-    rows = t_grid.size + cap
-    out = _Rows(rows)
-    ev_axle, ev_kind, ev_row = [], [], []
-
-    x = np.concatenate([np.asarray(q0, dtype=float), np.zeros(4)])
-    c = np.ones(2, dtype=np.int8)
-    armed = np.zeros(2, dtype=np.int8)
-    common = (V, Kt, Ct, Fst, Mv, K_all, C_all)
-    _write_row(0, 0.0, x, c, RZ[0, 0], RS[0, 0], RZ[0, 1], RS[0, 1], False, *common,
-               *out.arrays)
-    m = 1
-    j = 0
-    w = np.empty(12)
-    trig = np.zeros(2, dtype=np.bool_)
-    while True:
-        j, status, m = _march(j, x, c, armed, P, have, lidx, hlen, Zs, Sl, grid_end, RZ, RS,
-                              t_b, *common, *out.arrays, m)
-        if status == 0:
-            break
-        s_idx = int(c[0]) * 2 + int(c[1])
-        if status == 2:
-            P[s_idx, lidx[j]] = propagator(*AB[s_idx], quanta[lidx[j]] * H_QUANTUM)
-            have[s_idx, lidx[j]] = True
-            continue
-        # status 1: a switch inside piece j -> locate it on the exact solution
-        h = hlen[j]
-        s0 = 0.0
-        for guard in range(MAX_SWITCHES_PER_PIECE + 1):
-            s_idx = int(c[0]) * 2 + int(c[1])
-            A, B = AB[s_idx]
-            for i in range(8):
-                w[i] = x[i]
-            _inputs(j, c, s0, Zs, Sl, V, Kt, Ct, Fst, w)
-            w_here = w.copy()
-            if h - s0 > 0.0:
-                xe_ = propagator(A, B, h - s0) @ w_here
-            else:
-                xe_ = x.copy()
-            if guard == MAX_SWITCHES_PER_PIECE or not _end_events(
-                    j, c, armed, xe_, h, Zs, Sl, V, Kt, Ct, Fst, trig):
-                break
-            best = (np.inf, -1)
-            for a in range(2):
-                if trig[a]:
-                    r = _locate(a, j, c, armed, w_here, s0, h, A, B, Zs, Sl, V, Kt, Ct, Fst)
-                    if r < best[0]:
-                        best = (r, a)
-            r, a = best
-            if r > s0:
-                x = propagator(A, B, r - s0) @ w_here
-            c[a] = 1 - c[a]
-            armed[a] = 0
-            if len(ev_row) >= out.size - t_grid.size:
-                out.grow(out.size + 4 * cap)      # switch rows; grid rows always have room
-            Zr = Zs[j] + Sl[j] * V * r
-            _write_row(m, t_b[j] + r, x, c, Zr[0], Sl[j, 0], Zr[1], Sl[j, 1], True, *common,
-                       *out.arrays)
-            ev_axle.append(a)
-            ev_kind.append(LANDING if c[a] else LIFTOFF)
-            ev_row.append(m)
-            m += 1
-            s0 = r
-        x = np.ascontiguousarray(xe_)
-        for a in range(2):
-            if not c[a] and armed[a] == 0:
-                if Fst[a] / Kt[a] + Zs[j, a] + Sl[j, a] * V * h - x[2 + a] <= 0.0:
-                    armed[a] = 1
-        if grid_end[j]:
-            _write_row(m, t_b[j + 1], x, c, RZ[j + 1, 0], RS[j + 1, 0], RZ[j + 1, 1],
-                       RS[j + 1, 1], False, *common, *out.arrays)
-            m += 1
-        j += 1
-    T, Q, QD, QDD, ZR, SR, FC, CT, SW = out.arrays
-    return KernelOutput(t=T[:m], q=Q[:m], qdot=QD[:m], qddot=QDD[:m], road=ZR[:m],
-                        slope=SR[:m], force=FC[:m], contact=CT[:m], is_switch=SW[:m],
-                        event_axle=np.array(ev_axle, dtype=np.int8),
-                        event_kind=np.array(ev_kind, dtype=np.int8),
-                        event_row=np.array(ev_row, dtype=np.int64))
+    pieces = _pieces(model, roads, V, float(x_start), float(t_grid[-1]), t_grid=t_grid)
+    return model.march(pieces, np.asarray(q0, dtype=float), rows=t_grid.size,
+                       event_capacity=event_capacity)
 
 
-class _HalfCarView:
-    """A :class:`~bumpsim.system.MechanicalSystem` of the half-car layout (four coordinates,
-    tyres on coordinates 2 and 3, no switching elements) seen through the half-car interface
-    this integrator was written for."""
+class CrossingMetrics:
+    """Per-tyre results of :func:`crossing_metrics` (arrays in the order of the tyres).
 
-    @classmethod
-    def of(cls, vehicle):
-        from ..errors import InputError
-        from ..system import MechanicalSystem
-        if not isinstance(vehicle, MechanicalSystem):
-            if hasattr(vehicle, "Kt1"):
-                return vehicle
-            vehicle = vehicle.system()
-        s = vehicle
-        if (s.n_dof != 4 or [t.dof for t in s.tyres] != [2, 3] or s.elements
-                or np.any(s.load_transfer)):
-            raise InputError("the exact integrator handles the half car without suspension "
-                             "stops or asymmetric dampers; use the Newmark integrator")
-        return cls(s)
-
-    def __init__(self, s):
-        self.s = s
-        f, r = s.tyres
-        self.Kt1, self.Kt2 = f.stiffness, r.stiffness
-        self.Ct1, self.Ct2 = f.damping, r.damping
-        self.static_loads = (f.static_load, r.static_load)
-        self.wheelbase = r.offset - f.offset
-
-    def mass_matrix(self):
-        return self.s.mass
-
-    def stiffness_matrix(self, contact=(True, True)):
-        return self.s.tyre_stiffness_matrix(contact)
-
-    def damping_matrix(self, contact=(True, True)):
-        return self.s.tyre_damping_matrix(contact)
-
-
-class _Rows:
-    """Growable output arrays."""
-
-    def __init__(self, size):
-        self.size = size
-        self.arrays = (np.empty(size), np.empty((size, 4)), np.empty((size, 4)),
-                       np.empty((size, 4)), np.empty((size, 2)), np.empty((size, 2)),
-                       np.empty((size, 2)), np.empty((size, 2), dtype=np.int8),
-                       np.empty(size, dtype=np.bool_))
-
-    def grow(self, size):
-        if size <= self.size:
-            return
-        new = []
-        for arr in self.arrays:
-            b = np.empty((size,) + arr.shape[1:], dtype=arr.dtype)
-            b[:self.size] = arr
-            new.append(b)
-        self.arrays = tuple(new)
-        self.size = size
-
-
-def _event_value(a, kind, j, x, s, Zs, Sl, V, Kt, Ct, Fst):
-    """Event function of axle ``a`` at ``s`` [s] into piece ``j``: the contact force [N]
-    (``kind`` "force") or the tyre compression [m] (``kind`` "gap")."""
-    Z = Zs[j, a] + Sl[j, a] * V * s
-    if kind == "force":
-        return Fst[a] + Kt[a] * (Z - x[2 + a]) + Ct[a] * (V * Sl[j, a] - x[6 + a])
-    return Fst[a] / Kt[a] + Z - x[2 + a]
-
-
-def _locate(a, j, c, armed, w, s0, h, A, B, Zs, Sl, V, Kt, Ct, Fst):
-    """The switch instant of axle ``a`` in ``(s0, h]`` of piece ``j`` [s from the piece start].
-
-    Illinois regula falsi on the exact solution (each trial an exact propagation from ``s0``
-    with input ``w``), kept as a bracket ``[lo, hi]`` with the event function on the pre-switch
-    side at ``lo`` and on the post-switch side at ``hi``; returns ``hi`` once the bracket is
-    below ``ROOT_BRACKET``. Lift-off: the force falls to zero; re-contact once armed: the
-    compression rises through zero; grazing re-contact: the would-be force rises through zero
-    (at ``h`` if it has no bracket, as the Newmark kernel does).
+    Attributes
+    ----------
+    force_integral, force2_integral, force4_integral : ndarray
+        ``int F dt`` [N s], ``int F^2 dt`` [N^2 s], ``int F^4 dt`` [N^4 s] over the run.
+    airborne_time : ndarray
+        Time airborne [s].
+    max_force, min_force : ndarray
+        Extreme contact forces [N] (inside the pieces included).
+    n_liftoffs : ndarray of int
+    deficit : ndarray, shape (n_tyres, n_segments)
+        ``int max(Fst - F, 0) dx`` over each D(%) segment [N m] (``F = 0`` airborne).
+    D_percent : ndarray, shape (n_tyres, n_segments)
+        D(%) of each segment [%].
+    duration : float
+        Length of the run [s].
+    speed : float
+        [m/s].
     """
-    if c[a]:
-        kind, sign = "force", -1.0          # post-switch side: Fc <= 0
-    elif armed[a]:
-        kind, sign = "gap", 1.0             # post-switch side: delta > 0
-    else:
-        kind, sign = "force", 1.0           # grazing: would-be Fc > 0
 
-    def g(s):
-        xs = w[:8] if s == s0 else propagator(A, B, s - s0) @ w
-        return sign * _event_value(a, kind, j, xs, s, Zs, Sl, V, Kt, Ct, Fst)
-
-    lo, hi = s0, h
-    glo, ghi = g(lo), g(hi)     # want glo < 0 (pre) and ghi >= 0 (post)
-    if glo >= 0.0:
-        return s0 if (c[a] or armed[a]) else h
-    if ghi < 0.0:               # no sign change after all (cannot happen for a trigger)
-        return h
-    side = 0
-    for _ in range(200):
-        if hi - lo <= ROOT_BRACKET:
-            break
-        s = hi - ghi * (hi - lo) / (ghi - glo)
-        if not (lo < s < hi):
-            s = 0.5 * (lo + hi)
-        gs = g(s)
-        if gs >= 0.0:
-            hi, ghi = s, gs
-            if side == 1:
-                glo *= 0.5
-            side = 1
+    def __init__(self, acc, dseg, nlift, duration, V, Fst, seg_len):
+        self.force_integral = acc[:, 0].copy()
+        self.force2_integral = acc[:, 1].copy()
+        self.force4_integral = acc[:, 2].copy()
+        self.airborne_time = acc[:, 3].copy()
+        self.max_force = acc[:, 4].copy()
+        self.min_force = np.maximum(acc[:, 5], 0.0)
+        self.n_liftoffs = nlift.copy()
+        self.duration = float(duration)
+        self.speed = float(V)
+        self.deficit = dseg * V
+        if seg_len is None:
+            self.D_percent = np.zeros((acc.shape[0], 0))
+            self.deficit = self.D_percent
         else:
-            lo, glo = s, gs
-            if side == -1:
-                ghi *= 0.5
-            side = -1
-    return hi
+            self.D_percent = np.clip(100.0 * self.deficit / (Fst[:, None] * seg_len), 0.0,
+                                     100.0)
+
+    def mean_force(self):
+        return self.force_integral / self.duration
+
+    def dlc(self, Fst):
+        """Dynamic load coefficient ``std(F) / Fst`` [-] per tyre (time-weighted)."""
+        mean = self.force_integral / self.duration
+        var = np.maximum(self.force2_integral / self.duration - mean ** 2, 0.0)
+        return np.sqrt(var) / np.asarray(Fst)
+
+    def stress_factor(self, Fst):
+        """Fourth-power weighted stress factor ``mean((F / Fst)^4)`` [-] per tyre."""
+        return self.force4_integral / self.duration / np.asarray(Fst) ** 4
+
+
+def crossing_metrics(system, roads, speed, x_start, x_end, q0, *, edges=None):
+    """One crossing reduced inside the compiled loop: no rows are written.
+
+    Parameters
+    ----------
+    system : bumpsim.system.MechanicalSystem or a vehicle with ``.system()``
+    roads : sequence of (x, z)
+        Road samples [m] under each tyre.
+    speed : float
+        Constant forward speed V [m/s].
+    x_start, x_end : float
+        Front-axle positions at which the run starts and ends [m].
+    q0 : ndarray, shape (n,)
+        Initial displacements [m, rad] (at rest, every tyre in contact).
+    edges : array_like, optional
+        D(%) segment edges [m] along each tyre's own path, increasing (equal segments).
+
+    Returns
+    -------
+    CrossingMetrics
+    """
+    sys_ = as_system(system)
+    V = _constant_speed(speed)
+    model = ExactModel.of(sys_)
+    x0 = float(x_start)
+    t_end = (float(x_end) - x0) / V
+    e = None if edges is None else np.asarray(edges, dtype=float)
+    pieces = _pieces(model, roads, V, x0, t_end, edges=e)
+    nseg = 0 if e is None else e.size - 1
+    acc, dseg, nlift = model.march(pieces, np.asarray(q0, dtype=float), n_segments=nseg)
+    seg_len = None if e is None else np.diff(e)[None, :]
+    return CrossingMetrics(acc, dseg[:, :nseg], nlift, t_end, V, model.Fst, seg_len)
