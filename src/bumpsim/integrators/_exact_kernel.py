@@ -541,6 +541,7 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
     mrow = ist[1]
     nev = ist[2]
     cap_ev = ev_row.shape[0]
+    dirty = True
     if rows and mrow == 0:
         slot = find_slot(slot, c, st, dm, keys, meta, have, Minv, Kb, Cb, tdof, Kt, Ct,
                          Fst, eg, ecb, ekb, ecr, ekr, edc, Abar, Ks, Cs, fsc, n)
@@ -568,9 +569,11 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
         have_kv = False
         li = lidx[j]
         for guard in range(MAX_SWITCHES_PER_PIECE + 1):
-            # ---- the switch state's slot
-            slot = find_slot(slot, c, st, dm, keys, meta, have, Minv, Kb, Cb, tdof, Kt, Ct,
-                             Fst, eg, ecb, ekb, ecr, ekr, edc, Abar, Ks, Cs, fsc, n)
+            # ---- the switch state's slot (looked up only after a switch)
+            if dirty:
+                slot = find_slot(slot, c, st, dm, keys, meta, have, Minv, Kb, Cb, tdof, Kt,
+                                 Ct, Fst, eg, ecb, ekb, ecr, ekr, edc, Abar, Ks, Cs, fsc, n)
+                dirty = False
             whole = a == 0.0 and li >= 0
             # ---- end of the piece (or of its remainder)
             if whole:
@@ -590,6 +593,7 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
                 have_kv = False
             else:
                 krylov(Abar, slot, y, kv)
+                ist[4] += 1
                 have_kv = True
                 taylor_state(kv, h - a, y1)
             deriv(Abar, slot, y, yd0, n, nt)
@@ -652,6 +656,7 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
             if anysus and guard < MAX_SWITCHES_PER_PIECE:
                 if not have_kv:
                     krylov(Abar, slot, y, kv)
+                    ist[5] += 1
                     have_kv = True
                 L = h - a
                 for ev in range(nt + 3 * ne):
@@ -722,6 +727,7 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
                     if exact_needed:
                         if not have_kv:
                             krylov(Abar, slot, y, kv)
+                            ist[6] += 1
                             have_kv = True
                         coeffs(0, t, kv, pc, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
                         poly_metrics(t, pc, 0.0, b - a, Fst[t], sg_, acc, dseg, dc, rts)
@@ -772,10 +778,12 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
                 el = ev - nt - 2 * ne
                 dm[el] = 1 - dm[el]
                 kind = EXTENSION if dm[el] == 1 else COMPRESSION
+            dirty = True
             if rows:
                 # the row is written in the new state
                 slot = find_slot(slot, c, st, dm, keys, meta, have, Minv, Kb, Cb, tdof, Kt,
                                  Ct, Fst, eg, ecb, ekb, ecr, ekr, edc, Abar, Ks, Cs, fsc, n)
+                dirty = False
                 write_row(mrow, tb[j] + b, y, c, st, True, Abar, slot, yd0, n, tdof, Kt, Ct,
                           Fst, V, T_, Q, QD, QDD, ZR, SR, FC, CT, ES, SW)
                 ev_item[nev] = ev
@@ -829,3 +837,125 @@ def write_row(mr, t, y, c, st, switch, Abar, slot, yd, n, tdof, Kt, Ct, Fst, V,
     for e in range(ES.shape[1]):
         ES[mr, e] = st[e]
     SW[mr] = switch
+
+
+# ----------------------------------------------------------------------------- the pieces
+@njit(**_JIT)
+def build_pieces(tl, llo, lhi, lgrid, t_end, h_max, x0, V, rx, rz, rs, rlo, rhi, toff, edges,
+                 tb, isg, hq, loc, Zs, Sl, sid, qtab, qcnt):
+    """Merge the sorted instant lists ``tl[llo[k]:lhi[k]]`` (grid lists flagged in ``lgrid``)
+    into piece boundaries on ``[0, t_end]``, instants within 1e-12 s (relative) merged (at the
+    grid instant if one is among them), pieces longer than ``h_max`` split evenly; fill the
+    piece arrays (length rounded to H_QUANTUM, its local length id, the road under each tyre
+    at the piece start and its slope, the D(%) segment of each tyre). Returns the number of
+    pieces and of distinct lengths (``qtab`` their quanta, ``qcnt`` their counts; id -1
+    beyond the table's room)."""
+    nl = llo.shape[0]
+    nt = toff.shape[0]
+    # (llo is advanced in place: the caller passes a copy)
+    tb[0] = 0.0
+    isg[0] = True
+    nb = 1
+    while True:
+        # smallest pending instant
+        best = np.inf
+        for k in range(nl):
+            while llo[k] < lhi[k] and tl[llo[k]] <= 0.0:
+                llo[k] += 1
+            if llo[k] < lhi[k] and tl[llo[k]] < best:
+                best = tl[llo[k]]
+        if best >= t_end or best == np.inf:
+            break
+        # merge everything within the tolerance of it
+        tol = 1e-12 * max(1.0, best)
+        grid = False
+        tg = best
+        for k in range(nl):
+            while llo[k] < lhi[k] and tl[llo[k]] <= best + tol:
+                if lgrid[k]:
+                    grid = True
+                    tg = tl[llo[k]]
+                llo[k] += 1
+        if tg - tb[nb - 1] <= 1e-12 * max(1.0, tg):
+            if grid:
+                isg[nb - 1] = True
+            continue
+        if t_end - tg <= 1e-12 * max(1.0, t_end):
+            break
+        tb[nb] = tg
+        isg[nb] = grid
+        nb += 1
+    tb[nb] = t_end
+    isg[nb] = True
+    nb += 1
+    # split long pieces evenly (from the end, in place: the array has the room)
+    extra = 0
+    for j in range(nb - 1):
+        h = tb[j + 1] - tb[j]
+        ns = int(math.ceil(h / h_max - 1e-9))
+        if ns > 1:
+            extra += ns - 1
+    if extra > 0:
+        w = nb - 1 + extra
+        tb[w] = tb[nb - 1]
+        isg[w] = isg[nb - 1]
+        for j in range(nb - 2, -1, -1):
+            h = tb[j + 1] - tb[j]
+            ns = max(int(math.ceil(h / h_max - 1e-9)), 1)
+            t0 = tb[j]
+            g0 = isg[j]
+            for s in range(ns - 1, -1, -1):
+                w -= 1
+                tb[w] = t0 + h * s / ns
+                isg[w] = g0 if s == 0 else False
+        nb += extra
+    npc = nb - 1
+    # pieces: length, local length id, road, segment
+    nq = 0
+    nseg = edges.shape[0] - 1
+    for i in range(nt):
+        k = rlo[i]
+        ke = 0
+        for j in range(npc):
+            xa = x0 + V * tb[j] - toff[i]
+            xm = x0 + V * 0.5 * (tb[j] + tb[j + 1]) - toff[i]
+            while k < rhi[i] - 2 and rx[k + 1] <= xm:
+                k += 1
+            if xm >= rx[rlo[i]] and xm < rx[rhi[i] - 1]:
+                Sl[j, i] = rs[k]
+                Zs[j, i] = rz[k] + rs[k] * (xa - rx[k])
+            else:
+                Sl[j, i] = 0.0
+                if xa <= rx[rlo[i]]:
+                    Zs[j, i] = rz[rlo[i]]
+                elif xa >= rx[rhi[i] - 1]:
+                    Zs[j, i] = rz[rhi[i] - 1]
+                else:
+                    Zs[j, i] = rz[k] + rs[k] * (xa - rx[k])
+            if nseg > 0:
+                while ke < nseg and edges[ke + 1] <= xm:
+                    ke += 1
+                sid[j, i] = ke if (xm >= edges[0] and ke < nseg) else -1
+            else:
+                sid[j, i] = -1
+    for j in range(npc):
+        h = tb[j + 1] - tb[j]
+        q = np.int64(math.floor(h / H_QUANTUM_K + 0.5))
+        idx = -1
+        for r in range(nq):
+            if qtab[r] == q:
+                idx = r
+                break
+        if idx < 0 and nq < qtab.shape[0]:
+            idx = nq
+            qtab[nq] = q
+            qcnt[nq] = 0
+            nq += 1
+        if idx >= 0:
+            qcnt[idx] += 1
+        loc[j] = idx
+        hq[j] = h
+    return npc, nq
+
+
+H_QUANTUM_K = 1e-13

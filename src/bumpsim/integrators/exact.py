@@ -48,7 +48,7 @@ import numpy as np
 from scipy.linalg import expm
 
 from . import _exact_kernel as _k
-from .newmark import KernelOutput, as_system
+from .newmark import KernelOutput, _pack_roads, as_system
 
 __all__ = ["integrate", "crossing_metrics", "ExactModel", "propagator", "augmented_matrix",
            "H_RHO", "H_QUANTUM"]
@@ -177,12 +177,12 @@ class ExactModel:
             GR[:, :k] = self.GR
         self.have, self.P, self.I1, self.GR = have, P, I1, GR
 
-    def length_indices(self, hlen):
-        """Cache index of each piece length [s] (``-1``: propagate by Taylor polynomial)."""
-        q = np.rint(hlen / H_QUANTUM).astype(np.int64)
-        uq, inv, counts = np.unique(q, return_inverse=True, return_counts=True)
-        idx = np.full(uq.size, -1, dtype=np.int64)
-        for k, (qq, cnt) in enumerate(zip(uq.tolist(), counts.tolist())):
+    def length_map(self, quanta, counts):
+        """Cache index of each distinct piece length of a crossing (``quanta`` in units of
+        H_QUANTUM, ``counts`` how many pieces have it); ``-1``: propagate by the Taylor
+        polynomial (a length met fewer than MIN_USES times and not cached yet)."""
+        idx = np.full(quanta.size, -1, dtype=np.int64)
+        for k, (qq, cnt) in enumerate(zip(quanta.tolist(), counts.tolist())):
             i = self.lengths.get(qq)
             if i is None and cnt >= MIN_USES:
                 i = len(self.lengths)
@@ -191,8 +191,7 @@ class ExactModel:
                 idx[k] = i
         if len(self.lengths) > self.have.shape[1]:
             self._alloc(max(2 * self.have.shape[1], len(self.lengths)))
-        # the cached length is the rounded one (moves a piece end by at most 5e-14 s)
-        return np.ascontiguousarray(idx[inv.ravel()])
+        return idx
 
     def _state_arrays(self, c, st, dm):
         return (np.asarray(c, dtype=np.bool_), np.asarray(st, dtype=np.int64),
@@ -254,7 +253,7 @@ class ExactModel:
         acc[:, 5] = np.inf
         dseg = np.zeros((nt, max(int(n_segments), 1)))
         nlift = np.zeros(nt, dtype=np.int64)
-        ist = np.zeros(4, dtype=np.int64)
+        ist = np.zeros(8, dtype=np.int64)
         K = _k.TAYLOR_ORDER
         work = (y, np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m), np.zeros((K + 1, m)),
                 np.zeros(K + 1), np.zeros(K + 1), np.zeros(2 * _k.N_SAMPLES + 2))
@@ -281,6 +280,7 @@ class ExactModel:
             cap *= 4
             out = _grow(out, nrows + cap)
             ev = _grow(ev, cap)
+        self.last_counts = ist[4:7].copy()
         if not rows:
             return acc, dseg, nlift
         mrow, nev = int(ist[1]), int(ist[2])
@@ -322,99 +322,60 @@ def _grow(arrays, size):
 
 
 # ----------------------------------------------------------------------------- the pieces
-def _merge(times, is_grid):
-    """Sorted boundaries: instants within 1e-12 s (relative) of one another are merged into
-    one, at the grid instant among them if there is one."""
-    order = np.argsort(times, kind="stable")
-    t = times[order]
-    g = is_grid[order]
-    close = np.diff(t) <= 1e-12 * np.maximum(1.0, t[1:])
-    run = np.concatenate([[0], np.cumsum(~close)])
-    first = np.concatenate([[0], np.flatnonzero(~close) + 1])
-    tr = t[first].copy()
-    gr = np.zeros(first.size, dtype=bool)
-    gi = np.flatnonzero(g)
-    tr[run[gi]] = t[gi]
-    gr[run[gi]] = True
-    return tr, gr
-
-
 def _pieces(model, roads, V, x0, t_end, t_grid=None, edges=None):
     """Piece arrays of one crossing for :meth:`ExactModel.march`.
 
     ``roads`` per tyre ``(x, z)``; tyre ``i`` at ``x0 + V t - offset_i``. Boundaries: the
     instants at which each tyre passes a road sample or a D(%) segment edge (``edges`` [m],
     the same for every tyre), the grid instants (``t_grid``), then pieces longer than
-    ``model.h_max`` split evenly.
+    ``model.h_max`` split evenly (:func:`bumpsim.integrators._exact_kernel.build_pieces`).
     """
     nt = model.nt
     toff = model.toff
-    ts = [np.array([0.0, t_end])]
-    gs = [np.array([True, True])]
-    packed = []
-    for i, (x, z) in enumerate(roads):
-        x = np.ascontiguousarray(x, dtype=float)
-        z = np.ascontiguousarray(z, dtype=float)
-        packed.append((x, z, np.diff(z) / np.diff(x)))
-        tk = (x + toff[i] - x0) / V
-        ts.append(tk)
-        gs.append(np.zeros(tk.size, dtype=bool))
-        if edges is not None:
-            te = (np.asarray(edges, dtype=float) + toff[i] - x0) / V
-            ts.append(te)
-            gs.append(np.zeros(te.size, dtype=bool))
+    rx, rz, rs, rlo, rhi = _pack_roads(roads)
+    lists = [(rx[rlo[i]:rhi[i]] + toff[i] - x0) / V for i in range(nt)]
+    grid = [False] * nt
+    e = np.zeros(0) if edges is None else np.ascontiguousarray(edges, dtype=float)
+    if e.size:
+        lists += [(e + toff[i] - x0) / V for i in range(nt)]
+        grid += [False] * nt
     if t_grid is not None:
-        ts.append(np.asarray(t_grid, dtype=float))
-        gs.append(np.ones(len(t_grid), dtype=bool))
-    t = np.concatenate(ts)
-    g = np.concatenate(gs)
-    inside = (t >= 0.0) & (t <= t_end)
-    tb, isg = _merge(t[inside], g[inside])
-    # split long pieces evenly
-    h = np.diff(tb)
-    nsub = np.maximum(np.ceil(h / model.h_max - 1e-9).astype(np.int64), 1)
-    if np.any(nsub > 1):
-        start = np.repeat(tb[:-1], nsub)
-        frac = np.arange(nsub.sum()) - np.repeat(np.cumsum(nsub) - nsub, nsub)
-        sub = start + np.repeat(h / nsub, nsub) * frac
-        last = np.repeat(np.arange(h.size), nsub)
-        g_sub = np.where(frac == 0, isg[:-1][last], False)
-        tb = np.append(sub, tb[-1])
-        isg = np.append(g_sub, isg[-1])
-    hlen = np.diff(tb)
-    npc = hlen.size
-    xa = x0 + V * tb[:-1]
-    xm = x0 + V * 0.5 * (tb[:-1] + tb[1:])
-    Zs = np.empty((npc, nt))
-    Sl = np.empty((npc, nt))
+        lists.append(np.asarray(t_grid, dtype=float))
+        grid.append(True)
+    sizes = np.array([a.size for a in lists], dtype=np.int64)
+    llo = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+    lhi = llo + sizes
+    tl = np.concatenate(lists)
+    room = int(sizes.sum()) + int(math.ceil(t_end / model.h_max)) + 4
+    tb = np.empty(room)
+    isg = np.empty(room, dtype=np.bool_)
+    hq = np.empty(room)
+    loc = np.empty(room, dtype=np.int64)
+    Zs = np.empty((room, nt))
+    Sl = np.empty((room, nt))
+    sid = np.empty((room, nt), dtype=np.int64)
+    qtab = np.empty(64, dtype=np.int64)
+    qcnt = np.empty(64, dtype=np.int64)
+    npc, nq = _k.build_pieces(tl, llo, lhi, np.array(grid, dtype=np.bool_), float(t_end),
+                              model.h_max, float(x0), float(V), rx, rz, rs, rlo, rhi, toff,
+                              e if e.size else np.zeros(1), tb, isg, hq, loc, Zs, Sl, sid,
+                              qtab, qcnt)
+    local = model.length_map(qtab[:nq], qcnt[:nq])
+    lidx = np.append(local, -1)[loc[:npc]]
+    hq = hq[:npc]
+    cached = lidx >= 0
+    hq[cached] = qtab[loc[:npc][cached]] * H_QUANTUM
+    tb = tb[:npc + 1]
     RZ = np.empty((npc + 1, nt))
     RS = np.empty((npc + 1, nt))
-    for i, (px, pz, ps) in enumerate(packed):
-        Zs[:, i], Sl[:, i] = _road_on_pieces(px, pz, ps, xa - toff[i], xm - toff[i])
-        RZ[:npc, i] = Zs[:, i]
-        RS[:npc, i] = Sl[:, i]
+    RZ[:npc] = Zs[:npc]
+    RS[:npc] = Sl[:npc]
+    for i in range(nt):
+        px, pz, ps = rx[rlo[i]:rhi[i]], rz[rlo[i]:rhi[i]], rs[rlo[i]:rhi[i] - 1]
         RZ[0, i], RS[0, i] = _road_at(px, pz, ps, x0 - toff[i])
         RZ[npc, i], RS[npc, i] = _road_at(px, pz, ps, x0 + V * tb[-1] - toff[i])
-    sid = np.full((npc, nt), -1, dtype=np.int64)
-    if edges is not None:
-        e = np.asarray(edges, dtype=float)
-        for i in range(nt):
-            k = np.searchsorted(e, xm - toff[i], side="right") - 1
-            ok = (k >= 0) & (k < e.size - 1)
-            sid[ok, i] = k[ok]
-    lidx = model.length_indices(hlen)
-    hq = np.where(lidx >= 0, np.rint(hlen / H_QUANTUM) * H_QUANTUM, hlen)
-    return (np.ascontiguousarray(hq), lidx, Zs, Sl, sid, isg[1:].copy(), tb, RZ, RS, float(V))
-
-
-def _road_on_pieces(px, pz, ps, xa, xm):
-    """Elevation at the piece starts ``xa`` [m] and slope [-] of the road pieces that contain
-    the piece midpoints ``xm`` (slope zero and elevation held beyond the ends)."""
-    k = np.clip(np.searchsorted(px, xm, side="right") - 1, 0, ps.size - 1)
-    inside = (xm >= px[0]) & (xm < px[-1])
-    S = np.where(inside, ps[k], 0.0)
-    Z = np.where(inside, pz[k] + ps[k] * (xa - px[k]), np.interp(xa, px, pz))
-    return Z, S
+    return (hq, lidx, Zs[:npc], Sl[:npc], sid[:npc], isg[1:npc + 1].copy(), tb, RZ, RS,
+            float(V))
 
 
 def _road_at(px, pz, ps, x):
