@@ -629,9 +629,10 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
                 for kind in (2, 3, 4):
                     ev = nt + 2 * e + (kind - 2) if kind < 4 else nt + 2 * ne + e
                     evtrig[ev] = False
-                    if kind == 2 and ekb[e] <= 0.0:
+                    # a bump stop switches from free or on it, a rebound stop likewise
+                    if kind == 2 and (ekb[e] <= 0.0 or st[e] == -1):
                         continue
-                    if kind == 3 and ekr[e] <= 0.0:
+                    if kind == 3 and (ekr[e] <= 0.0 or st[e] == 1):
                         continue
                     if kind == 4 and edc[e] == 0.0:
                         continue
@@ -703,52 +704,51 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
                         best_arm = arm
             b = h if best < 0.0 else a + best
             # ---- metrics over [a, b] in the current state
-            if not rows:
-                for t in range(nt):
-                    sg_ = sid[j, t]
-                    if not c[t]:
-                        acc[t, 3] += b - a
-                        acc[t, 5] = min(acc[t, 5], 0.0)
-                        if sg_ >= 0:
-                            dseg[t, sg_] += Fst[t] * (b - a)
-                        continue
-                    exact_needed = not (whole and best < 0.0)
-                    if not exact_needed:
-                        f0 = fval(0, t, y, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                        f1 = fval(0, t, y1, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                        d0 = fval(0, t, yd0, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                        d1 = fval(0, t, yd1, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                        lo, hi = hermite_range(f0, d0, f1, d1, h)
-                        mg = METRIC_MARGIN * Fst[t]
-                        if hi + mg > acc[t, 4] or lo - mg < acc[t, 5]:
-                            exact_needed = True
-                        elif sg_ >= 0 and lo - mg < Fst[t] < hi + mg:
-                            exact_needed = True
-                    if exact_needed:
-                        if not have_kv:
-                            krylov(Abar, slot, y, kv)
-                            ist[6] += 1
-                            have_kv = True
-                        coeffs(0, t, kv, pc, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                        poly_metrics(t, pc, 0.0, b - a, Fst[t], sg_, acc, dseg, dc, rts)
-                    else:
-                        s1 = 0.0
+            for t in range(nt):
+                sg_ = sid[j, t]
+                if not c[t]:
+                    acc[t, 3] += b - a
+                    acc[t, 5] = min(acc[t, 5], 0.0)
+                    if sg_ >= 0:
+                        dseg[t, sg_] += Fst[t] * (b - a)
+                    continue
+                exact_needed = not (whole and best < 0.0)
+                if not exact_needed:
+                    f0 = fval(0, t, y, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
+                    f1 = fval(0, t, y1, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
+                    d0 = fval(0, t, yd0, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
+                    d1 = fval(0, t, yd1, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
+                    lo, hi = hermite_range(f0, d0, f1, d1, h)
+                    mg = METRIC_MARGIN * Fst[t]
+                    if hi + mg > acc[t, 4] or lo - mg < acc[t, 5]:
+                        exact_needed = True
+                    elif sg_ >= 0 and lo - mg < Fst[t] < hi + mg:
+                        exact_needed = True
+                if exact_needed:
+                    if not have_kv:
+                        krylov(Abar, slot, y, kv)
+                        ist[6] += 1
+                        have_kv = True
+                    coeffs(0, t, kv, pc, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
+                    poly_metrics(t, pc, 0.0, b - a, Fst[t], sg_, acc, dseg, dc, rts)
+                else:
+                    s1 = 0.0
+                    for k in range(m):
+                        s1 += I1[slot, li, t, k] * y[k]
+                    acc[t, 0] += s1
+                    s2 = 0.0
+                    s4 = 0.0
+                    for g in range(glx.shape[0]):
+                        f = 0.0
                         for k in range(m):
-                            s1 += I1[slot, li, t, k] * y[k]
-                        acc[t, 0] += s1
-                        s2 = 0.0
-                        s4 = 0.0
-                        for g in range(glx.shape[0]):
-                            f = 0.0
-                            for k in range(m):
-                                f += GR[slot, li, g, t, k] * y[k]
-                            f2 = f * f
-                            s2 += glw[g] * f2
-                            s4 += glw[g] * f2 * f2
-                        acc[t, 1] += s2 * h
-                        acc[t, 2] += s4 * h
-                        if sg_ >= 0 and hi < Fst[t]:
-                            dseg[t, sg_] += Fst[t] * h - s1
+                            f += GR[slot, li, g, t, k] * y[k]
+                        f2 = f * f
+                        s2 += glw[g] * f2
+                        s4 += glw[g] * f2 * f2
+                    acc[t, 1] += s2 * h
+                    acc[t, 2] += s4 * h
+                    if sg_ >= 0 and hi < Fst[t]:
+                        dseg[t, sg_] += Fst[t] * h - s1
             if best < 0.0:
                 break
             # ---- the switch at b

@@ -281,6 +281,7 @@ class ExactModel:
             out = _grow(out, nrows + cap)
             ev = _grow(ev, cap)
         self.last_counts = ist[4:7].copy()
+        self.last_metrics = (acc, dseg, nlift)
         if not rows:
             return acc, dseg, nlift
         mrow, nev = int(ist[1]), int(ist[2])

@@ -2,7 +2,9 @@
 
 :func:`crossing_rows` runs :func:`bumpsim.simulate` and reduces its full-resolution arrays
 (every step and every switch instant, contact forces included) to a handful of numbers per
-axle; the thinned time-series table is only built when it is kept.
+axle; the thinned time-series table is only built when it is kept. With ``method="exact"`` the
+reduction happens inside the compiled loop of the exact integrator
+(:func:`bumpsim.integrators.exact.crossing_metrics`): no rows are written at all.
 """
 from __future__ import annotations
 
@@ -10,7 +12,7 @@ import numpy as np
 
 from .. import roadload
 from ..integrators.newmark import LIFTOFF
-from ..metrics import obstacle_windows
+from ..metrics import obstacle_windows, risk_field
 from ..simulate import AXLES, simulate
 
 __all__ = ["crossing_rows", "ROW_METRICS", "COMFORT_METRICS"]
@@ -46,7 +48,7 @@ COMFORT_METRICS = {
 
 def crossing_rows(vehicle, profile, speed, *, dt, obstacle_start, segment_length=0.40,
                   covered_length=None, thresholds=(20.0, 60.0), keep_timeseries=False,
-                  output_dt=1e-3, contact="point", comfort=False):
+                  output_dt=1e-3, contact="point", comfort=False, method="newmark"):
     """Summary metrics of one crossing, per axle, and optionally its thinned time series.
 
     Parameters
@@ -74,6 +76,11 @@ def crossing_rows(vehicle, profile, speed, *, dt, obstacle_start, segment_length
         Tyre contact model (:data:`bumpsim.enveloping.CONTACT_MODELS`).
     comfort : bool
         Add the ISO 2631-1 columns of :data:`COMFORT_METRICS` (Wk-weighted, at 1 kHz).
+    method : str
+        ``"newmark"`` (default: :func:`bumpsim.simulate` at ``dt``, reduced from its rows) or
+        ``"exact"``: the metrics-only exact path (``dt`` unused), or, when comfort or the time
+        series are asked for, :func:`bumpsim.simulate` with the exact integrator (those need
+        the accelerations on a grid).
 
     Returns
     -------
@@ -81,7 +88,11 @@ def crossing_rows(vehicle, profile, speed, *, dt, obstacle_start, segment_length
         One dict per axle (``axle`` plus the keys of :data:`ROW_METRICS`).
     timeseries : pandas.DataFrame or None
     """
-    result = simulate(vehicle, profile, speed, dt=dt, output_dt=output_dt, contact=contact)
+    if method == "exact" and not comfort and not keep_timeseries:
+        return _exact_rows(vehicle, profile, speed, obstacle_start, segment_length,
+                           covered_length, thresholds, contact), None
+    result = simulate(vehicle, profile, speed, dt=dt, output_dt=output_dt, contact=contact,
+                      method=method)
     Fst = vehicle.static_loads
     V = result.speed
     (window,) = obstacle_windows(profile.obstacles, [obstacle_start],
@@ -131,3 +142,50 @@ def crossing_rows(vehicle, profile, speed, *, dt, obstacle_start, segment_length
                        a_w_cg_m_s2=c["cg"]["a_w_m_s2"], vdv_cg_m_s1_75=c["cg"]["vdv_m_s1_75"])
     ts = result.timeseries if keep_timeseries else None
     return rows, ts
+
+
+def _exact_rows(vehicle, profile, speed, obstacle_start, segment_length, covered_length,
+                thresholds, contact):
+    """The rows of :func:`crossing_rows` from the metrics-only exact path."""
+    from ..integrators.exact import crossing_metrics
+    from ..simulate import check_inputs, static_equilibrium, tyre_roads, vehicle_profile
+    profile = vehicle_profile(vehicle, profile)
+    V = check_inputs(vehicle, profile, speed)[0]
+    system = vehicle.system()
+    x0 = profile.start + system.wheelbase
+    roads = tyre_roads(vehicle, system, profile, contact)
+    q0 = static_equilibrium(system, roads, x0)
+    (window,) = obstacle_windows(profile.obstacles, [obstacle_start],
+                                 covered_length=covered_length, segment_length=segment_length)
+    nseg = int(round(window.covered_length / window.segment_length))
+    edges = float(obstacle_start) + window.segment_length * np.arange(nseg + 1)
+    m = crossing_metrics(system, [(r.x, r.z) for r in roads], V, x0, profile.end, q0,
+                         edges=edges)
+    Fst = np.array([t.static_load for t in system.tyres])
+    dlc = m.dlc(Fst)
+    sf = m.stress_factor(Fst)
+    rows = []
+    for i, ty in enumerate(system.tyres):
+        # segments the tyre does not reach by the end of the run are left out (as simulate)
+        reach = profile.end - ty.offset
+        D = m.D_percent[i][edges[1:] <= reach + 1e-9]
+        fields = risk_field(D, thresholds)
+        f_max = float(m.max_force[i])
+        airborne = float(V * m.airborne_time[i])
+        rows.append({
+            "axle": ty.name,
+            "static_load_N": float(Fst[i]),
+            "max_D_percent": float(D.max()) if D.size else float("nan"),
+            "n_field1": int(np.count_nonzero(fields == 1)),
+            "n_field2": int(np.count_nonzero(fields == 2)),
+            "n_field3": int(np.count_nonzero(fields == 3)),
+            "n_liftoffs": int(m.n_liftoffs[i]),
+            "airborne_length_m": airborne,
+            "min_force_N": float(m.min_force[i]),
+            "max_force_N": f_max,
+            "airborne_fraction": float(m.airborne_time[i] / m.duration),
+            "peak_dynamic_factor": f_max / Fst[i],
+            "dlc": float(dlc[i]),
+            "fourth_power_factor": float(sf[i]),
+        })
+    return rows

@@ -1,0 +1,135 @@
+"""The metrics-only exact path (``crossing_rows(..., method="exact")``): the per-tyre metrics
+accumulated inside the compiled loop agree with the same exact solution marched on the 0.1 ms
+grid of ``simulate`` (to 1e-9 of the static load), and with the reduction of
+``simulate(..., method="exact")``'s rows by the row-based functions (D(%), forces, lift-offs,
+fields), on rough roads with bumps, car and truck, several speeds, and the full car."""
+import importlib
+
+import numpy as np
+import pytest
+
+import bumpsim
+from bumpsim import roadload
+from bumpsim.fullcar import full_car_preset
+from bumpsim.road import default_road
+from bumpsim.road.obstacles import obstacle_preset
+from bumpsim.road.profile import TwoTrackProfile
+from bumpsim.simulate import static_equilibrium
+from bumpsim.studies import crossing_rows
+
+exact = importlib.import_module("bumpsim.integrators.exact")
+
+CAR = bumpsim.vehicle_preset("passenger-car")
+TRUCK = bumpsim.vehicle_preset("heavy-truck")
+FULL = full_car_preset("passenger-car-full")
+X_B = 30.0
+
+
+def road(roughness="average-principal", seed=1, length=60.0, obstacle="paper"):
+    """60 m of the paper's roughness with its trapezoid at X_B."""
+    return default_road(roughness, seed=seed, length=length, dx=0.05, obstacle=obstacle,
+                        obstacle_at=X_B)
+
+
+def edges(n=15, dL=0.40):
+    return X_B + dL * np.arange(n + 1)
+
+
+def grid_metrics(system, roads, V, x0, x1, q0, e, dt=1e-4):
+    """The in-loop metrics of the same exact solution marched on simulate's grid (pieces end
+    at every grid instant as well as at the road samples and segment edges)."""
+    model = exact.ExactModel.of(system)
+    t_end = (x1 - x0) / V
+    t_grid = bumpsim._checks.time_grid(t_end, dt)
+    pieces = exact._pieces(model, roads, V, x0, t_end, t_grid=t_grid, edges=e)
+    model.march(pieces, q0, rows=t_grid.size, n_segments=e.size - 1)
+    acc, dseg, nlift = model.last_metrics
+    return exact.CrossingMetrics(acc, dseg[:, :e.size - 1], nlift, t_end, V, model.Fst,
+                                 np.diff(e)[None, :])
+
+
+def metrics_pair(vehicle, prof, V):
+    s = vehicle.system()
+    roads = vehicle.tyre_roads(prof) if hasattr(vehicle, "tyre_roads") else (prof, prof)
+    x0 = prof.start + s.wheelbase
+    q0 = static_equilibrium(s, roads, x0)
+    rr = [(r.x, r.z) for r in roads]
+    e = edges()
+    a = exact.crossing_metrics(s, rr, V, x0, prof.end, q0, edges=e)
+    b = grid_metrics(s, rr, V, x0, prof.end, q0, e)
+    return s, a, b
+
+
+CASES = [(CAR, 30), (CAR, 60), (CAR, 90), (TRUCK, 40), (TRUCK, 80)]
+IDS = ["car-30", "car-60", "car-90", "truck-40", "truck-80"]
+
+
+@pytest.mark.parametrize("vehicle, kmh", CASES, ids=IDS)
+def test_metrics_path_equals_the_grid_march_to_1e9_of_the_static_load(vehicle, kmh):
+    prof = road(seed=kmh)
+    s, a, b = metrics_pair(vehicle, prof, kmh / 3.6)
+    Fst = np.array([t.static_load for t in s.tyres])
+    assert np.array_equal(a.n_liftoffs, b.n_liftoffs)
+    # brief: 1e-9 of the static load (D(%) in points: 100 x 1e-9)
+    np.testing.assert_allclose(a.D_percent, b.D_percent, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(a.max_force, b.max_force, rtol=0, atol=1e-9 * Fst.max())
+    np.testing.assert_allclose(a.min_force, b.min_force, rtol=0, atol=1e-9 * Fst.max())
+    np.testing.assert_allclose(a.airborne_time, b.airborne_time, rtol=0, atol=1e-11)
+    # the Gauss rules of F^2, F^4 on 3 ms pieces against those on 0.1 ms pieces: 1e-8
+    np.testing.assert_allclose(a.dlc(Fst), b.dlc(Fst), rtol=1e-8)
+    np.testing.assert_allclose(a.stress_factor(Fst), b.stress_factor(Fst), rtol=1e-8)
+
+
+@pytest.mark.parametrize("vehicle, kmh", CASES, ids=IDS)
+def test_metrics_path_rows_agree_with_simulate_exact(vehicle, kmh):
+    # the study rows from the metrics path against those reduced from simulate's rows at
+    # dt = 1e-5 s (whose trapezoid D(%) and sampled extrema carry an O(dt^2) error)
+    prof = road(seed=kmh)
+    V = kmh / 3.6
+    rows, _ = crossing_rows(vehicle, prof, V, dt=1e-5, obstacle_start=X_B, method="exact")
+    r = bumpsim.simulate(vehicle, prof, V, dt=1e-5, method="exact")
+    d = r.deficit(X_B)
+    lo = r.liftoffs
+    for i, row in enumerate(rows):
+        Fst = row["static_load_N"]
+        dd = d[d.axle == row["axle"]]
+        ll = lo[lo.axle == row["axle"]]
+        assert row["n_liftoffs"] == len(ll)
+        assert row["airborne_length_m"] == pytest.approx(ll.length_m.sum(), abs=1e-8)
+        assert [row[f"n_field{k}"] for k in (1, 2, 3)] == [
+            int((dd.field == k).sum()) for k in (1, 2, 3)]
+        # the trapezoid rule of the rows at 1e-5 s: about 1e-6 of the static load
+        assert row["max_D_percent"] == pytest.approx(dd.D_percent.max(), abs=1e-3)
+        F = r.forces[:, i]
+        # rows miss the peak between two instants (and the left limit at a sample)
+        assert F.max() <= row["max_force_N"] + 1e-9 * Fst
+        assert row["max_force_N"] - F.max() < 2e-3 * Fst
+        assert row["min_force_N"] <= F.min() + 1e-9 * Fst
+        assert row["dlc"] == pytest.approx(roadload.dynamic_load_coefficient(F, Fst, r.t),
+                                           rel=1e-4)
+        assert row["fourth_power_factor"] == pytest.approx(
+            roadload.stress_factor(F, Fst, r.t, exponent=4.0), rel=1e-4)
+
+
+def test_rows_of_both_methods_have_the_same_columns():
+    prof = road(seed=5)
+    a, _ = crossing_rows(CAR, prof, 15.0, dt=1e-4, obstacle_start=X_B)
+    b, _ = crossing_rows(CAR, prof, 15.0, dt=1e-4, obstacle_start=X_B, method="exact")
+    assert [list(r) for r in a] == [list(r) for r in b]
+    for ra, rb in zip(a, b):
+        assert ra["n_liftoffs"] == rb["n_liftoffs"]
+        # Newmark at 1e-4 s against exact: forces within its O(dt^2) error (0.2 %)
+        assert ra["max_force_N"] == pytest.approx(rb["max_force_N"], rel=2e-3)
+
+
+def test_full_car_metrics_path_equals_the_grid_march():
+    tracks = TwoTrackProfile.from_roughness(road(seed=7, obstacle=None),
+                                            road(seed=8, obstacle=None),
+                                            [obstacle_preset("cushion", X_B + 0.5, y=-0.4)])
+    s, a, b = metrics_pair(FULL, tracks, 40 / 3.6)
+    Fst = np.array([t.static_load for t in s.tyres])
+    assert len(Fst) == 4
+    assert np.array_equal(a.n_liftoffs, b.n_liftoffs)
+    np.testing.assert_allclose(a.D_percent, b.D_percent, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(a.max_force, b.max_force, rtol=0, atol=1e-9 * Fst.max())
+    np.testing.assert_allclose(a.min_force, b.min_force, rtol=0, atol=1e-9 * Fst.max())
