@@ -110,7 +110,7 @@ def run_traffic_chunk(study: Study, chunk: TrafficChunk) -> dict:
         road, x_b = _road(study, rough, d.road_seed, io)
         rows, _ = crossing_rows(vehicle, road, d.speed_kmh / 3.6, dt=study.dt,
                                 obstacle_start=x_b, contact=study.contact,
-                                comfort=study.comfort, **study.deficit)
+                                comfort=study.comfort, method=study.method, **study.deficit)
         n = crossing_number(study, chunk.scenario, chunk.batch, k)
         for row in rows:
             records.append({"crossing": n, "batch": chunk.batch, "vehicle": vehicle.name,

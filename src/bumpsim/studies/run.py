@@ -142,7 +142,7 @@ def run_chunk(study: Study, chunk: Chunk) -> dict:
                 rows, ts = crossing_rows(
                     vehicle, road, v_kmh / 3.6, dt=study.dt, obstacle_start=x_b,
                     keep_timeseries=keep, output_dt=study.output_dt, contact=study.contact,
-                    comfort=study.comfort, **study.deficit)
+                    comfort=study.comfort, method=study.method, **study.deficit)
                 n = crossing_index(study, iv, ispeed, chunk.ir, chunk.io, r)
                 for row in rows:
                     records.append({"crossing": n, "vehicle": vehicle.name, "speed_kmh": v_kmh,

@@ -38,7 +38,7 @@ FLAT_ROUGHNESS = "none"
 
 _TOP_KEYS = {"name", "description", "vehicles", "speeds_kmh", "roughness", "obstacles",
              "realisations", "seed", "dt", "output_dt", "keep_timeseries", "chunk_crossings",
-             "contact", "comfort",
+             "contact", "comfort", "method",
              "road", "deficit",
              "fleet", "speed", "traffic", "monte_carlo"}   # the last four: docs/studies.md, fleets
 _ROAD_KEYS = {"length", "dx", "obstacle_at", "method", "fade_in"}
@@ -183,6 +183,10 @@ class Study:
         Tyre contact model, a key of :data:`bumpsim.enveloping.CONTACT_MODELS` (default point).
     comfort : bool
         Add the ISO 2631-1 comfort columns to the rows (about 25 ms more per crossing).
+    method : str
+        Integrator of the crossings: ``"newmark"`` (default, at ``dt``) or ``"exact"`` (the
+        metrics-only exact path, :func:`bumpsim.integrators.exact.crossing_metrics`; ``dt``
+        then only matters for comfort and kept time series).
     """
 
     name: str
@@ -205,6 +209,7 @@ class Study:
     contact: str = "point"
     comfort: bool = False
     fleet: object = None
+    method: str = "newmark"
 
     # ------------------------------------------------------------------ derived
     @property
@@ -244,6 +249,8 @@ class Study:
         }
         if self.fleet is not None:   # absent otherwise: the hash of a grid study is unchanged
             data["fleet"] = self.fleet.to_dict()
+        if self.method != "newmark":   # likewise: the default keeps the hash of older studies
+            data["method"] = self.method
         return data
 
     @property
@@ -551,6 +558,9 @@ def study_from_dict(data: dict, *, base_dir=None, default_name="study") -> Study
     comfort = data.get("comfort", False)
     if not isinstance(comfort, bool):
         raise _err("comfort", f"must be true or false, got {comfort!r}")
+    integrator = data.get("method", "newmark")
+    if not isinstance(integrator, str) or integrator not in ("newmark", "exact"):
+        raise _err("method", f'must be "newmark" or "exact", got {integrator!r}')
 
     # geometry: every obstacle and its D(%) window (bumpsim.metrics.deficit_window, the rule
     # of every command) must be crossed by every tyre of every vehicle
@@ -577,7 +587,7 @@ def study_from_dict(data: dict, *, base_dir=None, default_name="study") -> Study
                  synthesis={"method": method, "fade_in": fade_in},
                  deficit={"segment_length": seg, "covered_length": covered,
                           "thresholds": (t1, t2)}, contact=contact, comfort=comfort,
-                 fleet=fleet)
+                 fleet=fleet, method=integrator)
 
 
 def study_version() -> str:
