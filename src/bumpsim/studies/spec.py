@@ -38,7 +38,7 @@ FLAT_ROUGHNESS = "none"
 
 _TOP_KEYS = {"name", "description", "vehicles", "speeds_kmh", "roughness", "obstacles",
              "realisations", "seed", "dt", "output_dt", "keep_timeseries", "chunk_crossings",
-             "contact", "comfort",
+             "contact", "comfort", "method",
              "road", "deficit", "driver",
              "fleet", "speed", "traffic", "monte_carlo"}   # the last four: docs/studies.md, fleets
 _ROAD_KEYS = {"length", "dx", "obstacle_at", "method", "fade_in"}
@@ -255,6 +255,10 @@ class Study:
     driver : DriverSpec or None
         The driver model (``[driver]``): ``speeds_kmh`` are then the approach speeds and every
         crossing follows its driver speed profile; None: constant speeds.
+    method : str
+        Integrator of the crossings: ``"newmark"`` (default, at ``dt``) or ``"exact"`` (the
+        metrics-only exact path, :func:`bumpsim.integrators.exact.crossing_metrics`; ``dt``
+        then only matters for comfort and kept time series).
     """
 
     name: str
@@ -278,6 +282,7 @@ class Study:
     comfort: bool = False
     fleet: object = None
     driver: DriverSpec | None = None
+    method: str = "newmark"
 
     # ------------------------------------------------------------------ derived
     @property
@@ -330,6 +335,8 @@ class Study:
             data["fleet"] = self.fleet.to_dict()
         if self.driver is not None:  # likewise
             data["driver"] = self.driver.to_dict()
+        if self.method != "newmark":   # likewise: the default keeps the hash of older studies
+            data["method"] = self.method
         return data
 
     @property
@@ -718,6 +725,12 @@ def study_from_dict(data: dict, *, base_dir=None, default_name="study") -> Study
     comfort = data.get("comfort", False)
     if not isinstance(comfort, bool):
         raise _err("comfort", f"must be true or false, got {comfort!r}")
+    integrator = data.get("method", "newmark")
+    if not isinstance(integrator, str) or integrator not in ("newmark", "exact"):
+        raise _err("method", f'must be "newmark" or "exact", got {integrator!r}')
+    if integrator == "exact" and driver is not None:
+        raise _err("method", '"exact" needs a constant speed (a road input piecewise linear in '
+                             'time); a study with [driver] runs with method = "newmark"')
 
     # geometry: every obstacle and its D(%) window (bumpsim.metrics.deficit_window, the rule
     # of every command) must be crossed by every tyre of every vehicle
@@ -744,7 +757,7 @@ def study_from_dict(data: dict, *, base_dir=None, default_name="study") -> Study
                  synthesis={"method": method, "fade_in": fade_in},
                  deficit={"segment_length": seg, "covered_length": covered,
                           "thresholds": (t1, t2)}, contact=contact, comfort=comfort,
-                 fleet=fleet, driver=driver)
+                 fleet=fleet, driver=driver, method=integrator)
 
 
 def study_version() -> str:
