@@ -247,3 +247,19 @@ def test_report_reads_a_long_series_thinned(folders):
     assert thin.time_s.iloc[-1] == full.time_s.iloc[-1]
     small = read_timeseries(memory / "timeseries.csv", keep)     # short: read whole
     pd.testing.assert_frame_equal(small, full)
+
+
+def test_simulate_to_without_an_obstacle_says_why(tmp_path):
+    # a measured road with no obstacle known: D(%) not computed, said in words; the rest as
+    # write_crossing of the crossing held in memory
+    from bumpsim.output import write_crossing
+    from bumpsim.road import Profile
+    road = default_road()
+    bare = Profile(road.x, road.z)          # the same samples, no obstacle recorded
+    veh = bumpsim.vehicle_preset("heavy-truck")
+    a = bumpsim.simulate_to(tmp_path / "s", veh, bare, V, chunk_steps=11000, plots=False)
+    b = write_crossing(bumpsim.simulate(veh, bare, V), tmp_path / "m", plots=False)
+    assert a["deficit"]["computed"] is False and "no obstacle" in a["deficit"]["reason"]
+    _same_summary(a, b)
+    for name in ("timeseries.csv", "deficit.csv", "liftoffs.csv"):
+        assert (tmp_path / "s" / name).read_bytes() == (tmp_path / "m" / name).read_bytes()

@@ -22,8 +22,8 @@ A crossing of more than :data:`bumpsim.output.crossing.STREAM_STEPS` steps is st
 ``simulate`` (integrated and written in chunks): its memory does not grow with the road but
 with what is kept, ``BASE_MEMORY + STREAM_MEMORY (+ STREAM_PLOT_MEMORY) + WINDOW_ROW_MEMORY x
 rows of WINDOW_LENGTH per D(%) window + SAMPLE_MEMORY x road samples`` (measured by
-``benchmarks/bench_memory.py``: 415 MB for 5 km and 451 MB for 20 km with plots, estimated
-415 MB and 487 MB).
+``benchmarks/bench_memory.py``: 414 MB for 5 km and 450 MB for 20 km with plots, estimated
+413 MB and 485 MB).
 """
 from __future__ import annotations
 
