@@ -29,7 +29,7 @@ import numpy as np
 import pandas as pd
 
 from . import metrics
-from ._traces import ENVELOPE_BINS, envelope
+from ._traces import ENVELOPE_BINS
 from .errors import InputError
 from .integrators.newmark import COMPRESSION, EXTENSION, KernelOutput, NewmarkRun
 from .simulate import CrossingResult, prepare_run
@@ -380,7 +380,6 @@ class StreamedCrossing(CrossingResult):
             raw = runner.advance(grid(k, k1 + 1))
             final = k1 >= n_grid - 1
             hi = np.inf if final else float(raw.t[-1])
-            lo_t = 0.0 if carry is None else float(carry.t[0])
             part = join_rows([carry, raw])
             pres = self._part(part)
             # --- the thinned time series: output instants in [previous end, this end)
