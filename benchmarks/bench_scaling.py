@@ -1,19 +1,37 @@
-"""Scaling of a study: the same study on 1 and 2 local workers and on a Dask LocalCluster of 2
-single-threaded worker processes; crossings per second, parallel efficiency, and a check that
-the rows of all three runs are bit-identical.
+"""Scaling of a study: the same study on 1 and N local workers and on a Dask LocalCluster of N
+single-threaded worker processes; crossings per second, parallel efficiency, Dask against the
+local pool, and a check that the rows of all runs are bit-identical.
 
     python benchmarks/bench_scaling.py [--crossings N] [--grid] [--workers N] [--no-dask]
+                                       [--repeat K]
 
 Default study: ``examples/studies/district_fleet.toml`` as a fixed sample of ``--crossings``
 crossings in one batch (no target, so no batch barriers). ``--grid`` runs instead the grid
 study of ``benchmarks/bench_study.py`` (car and truck, 30-100 km/h, both paper roughness
-levels, 200 m roads) with ``--realisations``. The baseline is the study's own per-crossing
-path (``crossing_rows`` on the same kind of crossings) in this process; rates are over the
-execution phase of ``run_study`` (process-pool start-up included; the Dask cluster is started
-and its workers warmed before the clock starts). Efficiency is ``rate_N / (N rate_1)``. The
-"steady" rate leaves out the start-up: crossings committed after the first chunk file over the
-time from the first to the last chunk file (their modification times; only the client writes
-them, as results arrive).
+levels, 200 m roads) with ``--realisations``.
+
+Rates, all over the execution phase of ``run_study`` in this process (chunks written to the
+folder, fsync'd, as in a real run):
+
+* **with start-up**: crossings over the whole execution phase, executor start-up included
+  (the process pool: its forkserver, which imports bumpsim and loads the compiled kernels
+  once, and the fork of every worker; Dask: the warm-up plugin, which imports bumpsim and
+  loads the kernels on every worker). The Dask cluster itself (its processes) is started
+  before the clock, as a real cluster is running before a study is sent to it; that time is
+  printed too. In the first run both executors start cold; with ``--repeat`` the later runs
+  find the forkserver and the Dask workers warm, as a second study in the same session
+  would.
+* **steady**: once every worker has delivered its first chunk: the crossings committed after
+  the N-th chunk over the time from it to the last (``StudyRun.steady_crossings_per_second``).
+
+The 1-worker run is in this process, already warm (the baseline warms it): its start-up is
+nil. Efficiency is ``rate_N / (N rate_1)``; "Dask / pool" is the Dask rate over the local
+pool's. Also printed: the executor start-up [s], the CPU time per crossing in the tasks and in
+this process (the client, the commits and, for a LocalCluster, the scheduler), and the busy
+fraction (task time over N x wall time). The load average is printed before every run; a load
+above about the number of cores means other processes share them and the efficiency measures
+that contention. ``--repeat K`` runs the three executors K times (interleaved) and prints the
+best of each, which is the least disturbed by other processes.
 """
 from __future__ import annotations
 
@@ -33,7 +51,9 @@ def fleet_study(crossings):
     from bumpsim.studies import study_from_dict
     path = ROOT / "examples" / "studies" / "district_fleet.toml"
     data = read_toml(path)
-    data["monte_carlo"] = {"crossings": crossings, "batch_crossings": crossings}
+    # one batch of about ``crossings`` (the allocation's rounding may add a few); the cap
+    # leaves room for one batch only
+    data["monte_carlo"] = {"crossings": 2 * crossings - 1, "batch_crossings": crossings}
     return study_from_dict(data, base_dir=path.parent, default_name="district-fleet")
 
 
@@ -57,65 +77,98 @@ def baseline_rate(study):
     return k / (time.perf_counter() - t)
 
 
+def run_once(study, **kw):
+    """One run into a temporary folder -> (StudyRun, rows, CPU seconds of this process)."""
+    from bumpsim.studies import read_rows, run_study
+    out = tempfile.mkdtemp(prefix="bumpsim-scaling-")
+    try:
+        c0 = time.process_time()
+        run = run_study(study, out, plots=False, **kw)
+        cpu_main = time.process_time() - c0
+        rows = read_rows(out)
+    finally:
+        shutil.rmtree(out, ignore_errors=True)
+    return run, rows, cpu_main
+
+
+def describe(label, run, cpu_main, base, n):
+    rate, steady = run.crossings_per_second, run.steady_crossings_per_second
+    busy = run.busy_seconds / (n * run.compute_seconds)
+    print(f"  {label:30s} {rate:7.1f} crossings/s with start-up ({run.compute_seconds:5.1f} s, "
+          f"start-up {run.startup_seconds:4.2f} s), steady {steady or float('nan'):7.1f}; "
+          f"{run.n_tasks} tasks; CPU per crossing {1e3 * run.cpu_seconds / run.n_run_crossings:5.2f}"
+          f" ms in tasks, {1e3 * cpu_main / run.n_run_crossings:5.2f} ms here; busy "
+          f"{busy:4.2f}; load {os.getloadavg()[0]:.1f}")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--crossings", type=int, default=1000, help="fleet study size")
+    p.add_argument("--crossings", type=int, default=3000, help="fleet study size")
     p.add_argument("--grid", action="store_true", help="the grid study of bench_study.py")
     p.add_argument("--realisations", type=int, default=10, help="grid study realisations")
     p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--repeat", type=int, default=1, help="runs of each executor (best kept)")
     p.add_argument("--no-dask", action="store_true")
     args = p.parse_args(argv)
 
-    from bumpsim.studies import read_rows, run_study
-    from bumpsim.studies.run import _warm_worker, rows_equal
+    from bumpsim.studies.run import rows_equal
 
     study = grid_study(args.realisations) if args.grid else fleet_study(args.crossings)
+    n = args.workers
     print(f"study {study.name}: {study.n_crossings} crossings of {study.road_length:g} m, "
           f"dt = {study.dt:g} s; {os.cpu_count()} cores, load average "
           f"{os.getloadavg()[0]:.1f}")
     base = baseline_rate(study)
     print(f"baseline, one chunk in this process: {base:7.1f} crossings/s")
 
-    rows, rates, steady = {}, {}, {}
-
-    def bench(label, **kw):
-        out = tempfile.mkdtemp(prefix="bumpsim-scaling-")
-        try:
-            run = run_study(study, out, plots=False, **kw)
-            rows[label] = read_rows(out)
-            files = sorted(Path(out, "chunks").glob("chunk-*.parquet"),
-                           key=lambda p: p.stat().st_mtime_ns)
-            import pyarrow.parquet as pq
-            first = pq.read_metadata(files[0]).num_rows // 2
-            span = (files[-1].stat().st_mtime_ns - files[0].stat().st_mtime_ns) * 1e-9
-            steady[label] = (study.n_crossings - first) / span if span > 0 else float("nan")
-        finally:
-            shutil.rmtree(out, ignore_errors=True)
-        rates[label] = run.crossings_per_second
-        print(f"{label:34s} {rates[label]:7.1f} crossings/s = {rates[label] / base:5.2f} x "
-              f"baseline ({run.compute_seconds:6.1f} s); steady {steady[label]:7.1f} "
-              f"crossings/s")
-
-    bench("1 worker", workers=1)
-    bench(f"{args.workers} local workers", workers=args.workers)
-    n = args.workers
-    lab = f"{n} local workers"
-    print(f"parallel efficiency, {n} local workers: "
-          f"{rates[lab] / (n * rates['1 worker']):.2f} (steady: "
-          f"{steady[lab] / (n * steady['1 worker']):.2f})")
+    labels = {"serial": "1 worker (this process)", "pool": f"{n} local workers",
+              "dask": f"Dask LocalCluster {n} x 1 thread"}
+    best, ref, same = {}, None, True
+    cluster = client = None
     if not args.no_dask:
         import distributed
-        with distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                      dashboard_address=None) as cluster, \
-                distributed.Client(cluster) as client:
-            client.run(_warm_worker)
-            bench(f"Dask LocalCluster {n} x 1 thread", scheduler=client)
-        lab = f"Dask LocalCluster {n} x 1 thread"
-        print(f"parallel efficiency, Dask {n} workers: "
-              f"{rates[lab] / (n * rates['1 worker']):.2f} (steady: "
-              f"{steady[lab] / (n * steady['1 worker']):.2f})")
-    ref = rows["1 worker"]
-    same = all(rows_equal(ref, r) for r in rows.values())
+        t0 = time.perf_counter()
+        cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                           dashboard_address=None)
+        client = distributed.Client(cluster)
+        print(f"Dask LocalCluster started in {time.perf_counter() - t0:.1f} s (not timed)")
+    try:
+        for k in range(args.repeat):
+            print(f"run {k + 1} of {args.repeat}:")
+            plan = [("serial", {"workers": 1}), ("pool", {"workers": n})]
+            if client is not None:
+                plan.append(("dask", {"scheduler": client}))
+            for key, kw in plan:
+                run, r, cpu_main = run_once(study, **kw)
+                ref = r if ref is None else ref
+                same = same and rows_equal(ref, r)
+                describe(labels[key], run, cpu_main, base, 1 if key == "serial" else n)
+                old = best.get(key)
+                if old is None or run.crossings_per_second > old[0].crossings_per_second:
+                    best[key] = (run, cpu_main)
+    finally:
+        if client is not None:
+            client.close()
+            cluster.close()
+
+    def rate(key, steady=False):
+        run = best[key][0]
+        return run.steady_crossings_per_second if steady else run.crossings_per_second
+
+    print(f"best of {args.repeat}:" if args.repeat > 1 else "summary:")
+    for key in best:
+        print(f"  {labels[key]:30s} {rate(key):7.1f} crossings/s with start-up = "
+              f"{rate(key) / base:5.2f} x baseline; steady {rate(key, True) or float('nan'):7.1f}")
+    for key in ("pool", "dask"):
+        if key in best:
+            e1 = rate(key) / (n * rate("serial"))
+            e2 = (rate(key, True) or float("nan")) / (n * rate("serial", True))
+            print(f"parallel efficiency, {labels[key]}: {e1:.2f} with start-up, "
+                  f"{e2:.2f} steady")
+    if "dask" in best:
+        d1 = rate("dask") / rate("pool")
+        d2 = (rate("dask", True) or float("nan")) / (rate("pool", True) or float("nan"))
+        print(f"Dask / local pool: {d1:.2f} with start-up, {d2:.2f} steady")
     print(f"rows of all runs bit-identical: {same} ({len(ref)} rows)")
     return 0 if same else 1
 

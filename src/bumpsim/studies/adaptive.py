@@ -15,8 +15,6 @@ same batch and ends with exactly the rows of an uninterrupted run, on any execut
 """
 from __future__ import annotations
 
-import os
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,7 +25,7 @@ from ..errors import InputError
 from ..io.files import atomic_path, write_json
 from . import run as _run
 from .crossing import crossing_rows
-from .spec import FLAT_ROUGHNESS, Study
+from .spec import Study
 from .traffic import MAX_SCENARIO_CROSSINGS, batch_draws, batch_size, max_batches
 from .traffic_aggregate import (CRITERIA, band_table, strata_table, traffic_markdown,
                                 traffic_table, write_csv_with_units)
@@ -85,17 +83,6 @@ def crossing_number(study: Study, scenario: int, batch: int, k: int) -> int:
     return scenario * MAX_SCENARIO_CROSSINGS + batch * batch_size(study.fleet) + k
 
 
-def _road(study, rough, seed, io):
-    from ..road import add_obstacles, roughness_profile
-    if rough == FLAT_ROUGHNESS:
-        road = roughness_profile(FLAT_ROUGHNESS, seed, study.road_length, study.road_dx)
-    else:
-        road = roughness_profile(rough, seed, study.road_length, study.road_dx,
-                                 **study.synthesis)
-    obstacles = study.obstacles[io].build()
-    return add_obstacles(road, obstacles), min(o.start for o in obstacles)
-
-
 def run_traffic_chunk(study: Study, chunk: TrafficChunk) -> dict:
     """Run the crossings of a fleet chunk -> the dict of :func:`bumpsim.studies.run_chunk`."""
     t0 = time.perf_counter()
@@ -107,7 +94,7 @@ def run_traffic_chunk(study: Study, chunk: TrafficChunk) -> dict:
     records = []
     for k, d in enumerate(draws, start=chunk.k0):
         vehicle = fleet.classes[d.iv].vehicle
-        road, x_b = _road(study, rough, d.road_seed, io)
+        road, x_b = _run.seeded_road(study, rough, d.road_seed, io)
         rows, _ = crossing_rows(vehicle, road, d.speed_kmh / 3.6, dt=study.dt,
                                 obstacle_start=x_b, contact=study.contact,
                                 comfort=study.comfort, **study.deficit)
@@ -193,184 +180,40 @@ def fleet_status(study: Study, rows: pd.DataFrame, scenario: int, batches_done: 
     return out
 
 
-# ----------------------------------------------------------------------------- executors
-class _Executor:
-    """One executor kept for every batch: a process pool (started once, its workers dying with
-    this process and ignoring SIGINT/SIGTERM, as :func:`bumpsim.studies.run_study`'s), a Dask
-    client (:func:`bumpsim.studies.run._run_dask` per batch) or this process."""
-
-    def __init__(self, workers, client, deferred):
-        self.workers = workers
-        self.client = client
-        self.deferred = deferred
-        self.pool = None
-
-    def _start_pool(self):
-        import signal
-        from concurrent.futures import ProcessPoolExecutor
-        from multiprocessing import forkserver, get_context, resource_tracker
-        ctx = get_context("forkserver")
-        ctx.set_forkserver_preload(["bumpsim.studies"])
-        with self.deferred():
-            resource_tracker.ensure_running()
-            old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-            try:
-                forkserver.ensure_running()
-                self.pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
-                                                initializer=_run._init_worker,
-                                                initargs=(os.getpid(),))
-            finally:
-                signal.pthread_sigmask(signal.SIG_SETMASK, old)
-
-    def map(self, study, chunks, on_result):
-        if not chunks:
-            return
-        if self.client is not None:
-            _run._run_dask(study, chunks, on_result, self.client)
-            return
-        if self.workers == 1 or (self.pool is None and len(chunks) == 1):
-            _run._run_serial(study, chunks, on_result)
-            return
-        if self.pool is None:
-            self._start_pool()
-        from concurrent.futures import as_completed
-        with self.deferred():
-            futures = [self.pool.submit(_run.run_chunk, study, c) for c in chunks]
-        try:
-            for fut in as_completed(futures):
-                on_result(fut.result())
-        except BaseException:
-            self.close(kill=True)
-            raise
-
-    def close(self, *, kill=False):
-        if self.pool is None:
-            return
-        pool, self.pool = self.pool, None
-        if kill:            # stop now: the chunks in flight are lost, the rest is kept
-            procs = list(getattr(pool, "_processes", {}).values())
-            for p in procs:
-                try:
-                    p.kill()
-                except (OSError, AttributeError, ValueError):
-                    pass
-            for p in procs:
-                try:
-                    p.join(5)
-                except (OSError, AttributeError, ValueError, AssertionError):
-                    pass
-        pool.shutdown(wait=True, cancel_futures=kill)
-
-
+# ----------------------------------------------------------------------------- running
 def run_fleet_study(study: Study, out, *, workers=None, scheduler=None, progress=False,
                     finish=True, plots=True, say=None):
     """Run (or resume) a fleet study into ``out``: the fleet counterpart of
     :func:`bumpsim.studies.run_study` (same parameters, lock, manifest checks, signals and
-    errors; the same :class:`StudyRun`).
+    errors, :func:`bumpsim.studies.run.study_session`; the same :class:`StudyRun`).
 
     ``n_crossings`` of the returned run is the number of crossings of the finished batches
     (the adaptive rule decides it); :func:`run_study` calls this for a study with
     ``[[fleet]]``.
     """
-    import signal
-    from concurrent.futures.process import BrokenProcessPool
-    if workers is None:
-        workers = os.cpu_count() or 1
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise InputError(f"workers must be an integer >= 1, got {workers!r}")
     t_start = time.perf_counter()
-    out = Path(out)
-    _run.check_folder(out, study)                 # reads only: nothing before the lock
-    client, owns = None, False
-    if isinstance(scheduler, str):
-        client, owns = _run.connect_scheduler(scheduler), True
-    elif scheduler is not None:                   # a distributed.Client given by a caller
-        client = scheduler
     fleet = study.fleet
     n_scen = len(scenarios(study))
     plan = plan_fleet_chunks(study)
-    counter = {"run": 0, "crossings": 0, "skipped": 0, "done": 0}
     status = [None] * n_scen
-    notes = []
-    signals = _run._Signals()
-    try:
-        with signals, _run.FolderLock(out):
-            _run._prepare(out, study)
-            manifest = _run.Manifest(out).load()
-            done, notes = _run.verify_chunks(out, study, plan, manifest)
-            done = set(done)
-            counter["done"] = len(done)
-            for note in notes:
-                if say is not None:
-                    say(note)
-            if notes:
-                (out / "summary.json").unlink(missing_ok=True)
-            bar = None
-            if progress:
-                from tqdm import tqdm
-                bar = tqdm(total=study.n_crossings, unit="crossing", file=sys.stderr,
-                           mininterval=0.5, smoothing=0.1, desc=f"study {study.name} (cap)")
-            executor = _Executor(workers, client, signals.deferred)
-            t_exec = time.perf_counter()
-            try:
-                for b in range(max_batches(fleet)):
-                    active = [s for s in range(n_scen)
-                              if status[s] is None or not status[s]["stop"]]
-                    if not active:
-                        break
-                    chunks = [c for s in active for c in batch_chunks(study, s, b)]
-                    pending = [c for c in chunks if c.id not in done]
-                    if pending:           # the folder is no longer complete
-                        (out / "summary.json").unlink(missing_ok=True)
-                    counter["skipped"] += len(chunks) - len(pending)
-                    if bar is not None:
-                        bar.update(sum(c.n_crossings(study) for c in chunks if c.id in done))
-                    sizes = {c.id: c.n_crossings(study) for c in pending}
-
-                    def on_result(result):
-                        with signals.deferred():
-                            _run._commit(out, result, manifest)
-                            done.add(result["id"])
-                            counter["run"] += 1
-                            counter["done"] += 1
-                            counter["crossings"] += sizes[result["id"]]
-                        if bar is not None:
-                            bar.update(sizes[result["id"]])
-
-                    executor.map(study, pending, on_result)
-                    rows = _run.read_rows(out)
-                    for s in active:
-                        status[s] = fleet_status(study, rows, s, b + 1)
-            except BrokenProcessPool:
-                if signals.received is None:
-                    raise InputError("a worker process of the study died (killed, or out of "
-                                     "memory); the finished chunks are kept: run the same "
-                                     "command again to resume") from None
-                raise _run._Stop(signals.received) from None
-            finally:
-                executor.close()
-                if bar is not None:
-                    bar.close()
-            compute_seconds = time.perf_counter() - t_exec
-            complete = all(st is not None and st["stop"] for st in status)
-            if complete and finish:
-                with signals.deferred():
-                    write_fleet_outputs(out, study, status, plots=plots)
-    except (_run._Stop, KeyboardInterrupt) as exc:
-        signum = exc.signum if isinstance(exc, _run._Stop) else signal.SIGINT
-        name = signal.Signals(signum).name
-        raise _run.StudyInterrupted(
-            f"stopped by {name}: {counter['done']} chunks finished and kept in {out}; run "
-            f"the same command again to resume", signum, counter["done"], len(plan)) from None
-    finally:
-        if owns:
-            client.close()
+    with _run.study_session(study, out, plan, workers=workers, scheduler=scheduler,
+                            progress=progress, say=say) as session:
+        for b in range(max_batches(fleet)):
+            active = [s for s in range(n_scen) if status[s] is None or not status[s]["stop"]]
+            if not active:
+                break
+            session.run([c for s in active for c in batch_chunks(study, s, b)])
+            rows = _run.read_rows(session.out)
+            for s in active:
+                status[s] = fleet_status(study, rows, s, b + 1)
+        complete = all(st is not None and st["stop"] for st in status)
+        if complete and finish:
+            with session.deferred():
+                write_fleet_outputs(session.out, study, status, plots=plots)
     n_total = sum(st["crossings"] for st in status if st is not None)
     n_chunks = sum(st["batches"] * len(batch_chunks(study, 0, 0))
                    for st in status if st is not None)
-    return _run.StudyRun(out, n_total, n_chunks, counter["run"], counter["skipped"],
-                         counter["crossings"], time.perf_counter() - t_start, compute_seconds,
-                         complete, list(notes))
+    return session.result(n_total, n_chunks, complete, t_start)
 
 
 def write_fleet_outputs(out, study: Study, status, *, plots=True) -> dict:

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field, replace
 import pandas as pd
 
 from ..errors import InputError
-from .adaptive import TrafficChunk, _Executor, batch_chunks, scenarios
+from .adaptive import TrafficChunk, batch_chunks, scenarios
 from .traffic import max_batches
 from .traffic_aggregate import ALL_TRAFFIC, CRITERIA, traffic_table
 
@@ -174,12 +174,9 @@ def fleet_speed_limit(study, *, target=0.01, criterion="field3", posted_kmh=None
     # a plain sample of all batches to the cap, the same at every limit (common random numbers)
     chunks = [c for b in range(max_batches(study.fleet)) for c in batch_chunks(study, 0, b)]
     per_limit = sum(c.n_crossings(study) for c in chunks)
-    from contextlib import nullcontext
-    from .run import connect_scheduler
-    client, owns = scheduler, False
-    if isinstance(scheduler, str):
-        client, owns = connect_scheduler(scheduler), True
-    executor = _Executor(workers, client, nullcontext)
+    from .run import Executor, close_client, scheduler_client
+    client, owned = scheduler_client(scheduler)
+    executor = Executor(workers, client)
     evaluations, cache, used = [], {}, {"n": 0}
 
     def evaluate(limit):
@@ -190,7 +187,7 @@ def fleet_speed_limit(study, *, target=0.01, criterion="field3", posted_kmh=None
         s = replace(study, fleet=fleet)
         parts = []
         executor.map(s, [TrafficChunk(c.scenario, c.batch, c.k0, c.k1) for c in chunks],
-                     lambda r: parts.append(r["rows"]))
+                     lambda r: parts.append(r["rows"]), encode=False)
         used["n"] += per_limit
         rows = pd.concat(parts, ignore_index=True)
         t = traffic_table(rows, fleet).set_index("group").loc[ALL_TRAFFIC]
@@ -231,5 +228,4 @@ def fleet_speed_limit(study, *, target=0.01, criterion="field3", posted_kmh=None
                          "run the command again") from None
     finally:
         executor.close()
-        if owns:
-            client.close()
+        close_client(client, owned)

@@ -43,14 +43,16 @@ import pandas as pd
 
 from ..errors import InputError
 from .storage import (MANIFEST_NAME, FolderLock, Manifest, check_record, clean_temporaries,
-                      durable_parquet, durable_write, file_digest)
+                      durable_write, file_digest)
 from .aggregate import aggregate, aggregate_markdown
 from .crossing import crossing_rows
 from .spec import FLAT_ROUGHNESS, Study
 
 __all__ = ["Chunk", "plan_chunks", "count_chunks", "run_chunk", "run_study", "read_rows",
            "finished_chunks", "verify_chunks", "check_folder", "write_outputs",
-           "connect_scheduler", "ROW_KEYS", "StudyRun", "StudyInterrupted"]
+           "connect_scheduler", "ROW_KEYS", "StudyRun", "StudyInterrupted", "Executor",
+           "run_chunks", "study_session", "encode_table", "encode_result",
+           "scheduler_client", "close_client"]
 
 #: Identifying columns of a row, before the metrics of :data:`crossing.ROW_METRICS`.
 ROW_KEYS = ["crossing", "vehicle", "speed_kmh", "roughness", "obstacle", "realisation", "seed",
@@ -103,18 +105,24 @@ def crossing_index(study: Study, iv, ispeed, ir, io, r) -> int:
              * len(study.obstacles) + io) * study.realisations + r)
 
 
-def study_road(study: Study, roughness: str, realisation: int, obstacle_index: int):
-    """Road of realisation ``realisation`` of ``roughness`` with obstacle design
-    ``obstacle_index`` -> (Profile, x_b [m], seed)."""
+def seeded_road(study: Study, roughness: str, seed: int, obstacle_index: int):
+    """Road of ``roughness`` synthesised from ``seed`` with obstacle design ``obstacle_index``
+    -> (Profile, x_b [m]) (start of the first obstacle)."""
     from ..road import add_obstacles, roughness_profile
-    seed = study.road_seed(roughness, realisation)
     if roughness == FLAT_ROUGHNESS:
         road = roughness_profile(FLAT_ROUGHNESS, seed, study.road_length, study.road_dx)
     else:
         road = roughness_profile(roughness, seed, study.road_length, study.road_dx,
                                  **study.synthesis)
     obstacles = study.obstacles[obstacle_index].build()
-    return add_obstacles(road, obstacles), min(o.start for o in obstacles), seed
+    return add_obstacles(road, obstacles), min(o.start for o in obstacles)
+
+
+def study_road(study: Study, roughness: str, realisation: int, obstacle_index: int):
+    """Road of realisation ``realisation`` of ``roughness`` with obstacle design
+    ``obstacle_index`` -> (Profile, x_b [m], seed)."""
+    seed = study.road_seed(roughness, realisation)
+    return (*seeded_road(study, roughness, seed, obstacle_index), seed)
 
 
 def run_chunk(study: Study, chunk: Chunk) -> dict:
@@ -311,18 +319,48 @@ def _parquet_rows(path) -> int:
     return int(pq.ParquetFile(path).metadata.num_rows)
 
 
+def encode_table(df: pd.DataFrame) -> dict:
+    """A table as the bytes of its Parquet file and their manifest record (``rows``,
+    ``bytes``, ``sha256``): what a worker sends back, so that the process writing the folder
+    only writes bytes (the file is the one :func:`.storage.durable_parquet` would write)."""
+    import hashlib
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+    sink = pa.BufferOutputStream()
+    pq.write_table(pa.Table.from_pandas(df, preserve_index=False), sink)
+    data = sink.getvalue().to_pybytes()
+    return {"data": data, "rows": int(len(df)), "bytes": len(data),
+            "sha256": hashlib.sha256(data).hexdigest()}
+
+
+def encode_result(result: dict) -> dict:
+    """The result of :func:`run_chunk` with its rows and kept time series encoded
+    (:func:`encode_table`); an encoded result is returned as it is."""
+    if not isinstance(result["rows"], pd.DataFrame):
+        return result
+    return {**result, "rows": encode_table(result["rows"]),
+            "timeseries": {n: encode_table(ts) for n, ts in result["timeseries"].items()}}
+
+
+def _write_encoded(enc: dict, path) -> dict:
+    with durable_write(path) as tmp:
+        tmp.write_bytes(enc["data"])
+    return {"rows": enc["rows"], "bytes": enc["bytes"], "sha256": enc["sha256"]}
+
+
 def _commit(out, result, manifest: Manifest | None = None):
     """Write a finished chunk durably: its time series, then the chunk file, then its
-    manifest line (each file fsync'd before it is renamed into place). Call it under the
-    folder's lock."""
+    manifest line (each file fsync'd before it is renamed into place). ``result`` is that of
+    :func:`run_chunk`, encoded or not (:func:`encode_result`). Call it under the folder's
+    lock."""
     out = Path(out)
     if manifest is None:
         manifest = Manifest(out)
+    result = encode_result(result)
     series = []
     for n, ts in sorted(result["timeseries"].items()):
-        rec = durable_parquet(ts, out / _series_file(n))
-        series.append({"file": _series_file(n), **rec})
-    rec = durable_parquet(result["rows"], out / _chunk_file(result["id"]))
+        series.append({"file": _series_file(n), **_write_encoded(ts, out / _series_file(n))})
+    rec = _write_encoded(result["rows"], out / _chunk_file(result["id"]))
     manifest.append({"chunk": result["id"], "file": _chunk_file(result["id"]), **rec,
                      "timeseries": series})
 
@@ -537,73 +575,254 @@ def _init_worker(main_pid):
 
 
 def _windowed(pending, window, submit, completed):
-    """Submit at most ``window`` chunks at a time; yield results as they complete."""
-    it = iter(pending)
+    """Submit at most ``window`` tasks at a time; yield them as they complete.
+
+    ``pending`` is a list of chunks; ``submit(pending)`` takes the chunks of one task off its
+    front and returns the task's future (so the task size may change as results come in).
+    """
     live = set()
-    for chunk in it:
-        live.add(submit(chunk))
-        if len(live) >= window:
-            break
+    while pending and len(live) < window:
+        live.add(submit(pending))
     while live:
         fut = completed(live)
         live.discard(fut)
         yield fut
-        for chunk in it:
-            live.add(submit(chunk))
-            break
+        if pending:
+            live.add(submit(pending))
 
 
-def _run_serial(study, pending, on_result):
-    for chunk in pending:
-        on_result(run_chunk(study, chunk))
+def run_chunks(study: Study, chunks, encode=True) -> list:
+    """Run several chunks in one task; each result as :func:`run_chunk`'s, encoded
+    (:func:`encode_result`) unless ``encode`` is False, with ``cpu_seconds`` (CPU time of the
+    task's process for the chunk [s]) added."""
+    out = []
+    for chunk in chunks:
+        c0 = time.process_time()
+        res = run_chunk(study, chunk)
+        if encode:
+            res = encode_result(res)
+        res["cpu_seconds"] = time.process_time() - c0
+        out.append(res)
+    return out
 
 
-def _run_pool(study, pending, on_result, workers, deferred=None):
-    from concurrent.futures import FIRST_COMPLETED, wait
-    ctx = mp.get_context("forkserver")
-    ctx.set_forkserver_preload(["bumpsim.studies"])
-    # the forkserver and the resource tracker are started with SIGINT blocked (the mask is
-    # inherited across exec): a Ctrl-C during their start-up reaches this process only
-    deferred = deferred or nullcontext
-    from multiprocessing import forkserver, resource_tracker
-    with deferred():
-        resource_tracker.ensure_running()     # masks SIGINT itself, and unmasks it when done
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+#: Target duration of one task [s]: chunks are grouped into tasks of about this length once the
+#: first results tell how long a chunk takes, so that the per-task costs (a scheduler round
+#: trip, the study sent along) stay small against the work.
+TASK_SECONDS = 1.0
+
+
+class Executor:
+    """Runs chunks on this process, on a local process pool or on Dask, and is kept for every
+    batch of a study (the pool is started once).
+
+    The pool uses the forkserver with ``bumpsim.studies`` imported and the compiled kernels
+    loaded in the server (:mod:`._forkserver_warm`), so a worker is one fork away from work; its
+    workers ignore SIGINT/SIGTERM (the main process stops them) and die with the main
+    process. A Dask cluster gets a worker plugin that loads the kernels on every worker,
+    also on one started later (a restarted worker). Either start-up is timed
+    (:attr:`startup_seconds`).
+
+    Tasks: at first one chunk each; once results come in, consecutive chunks are grouped so
+    that a task lasts about :data:`TASK_SECONDS`, with at least 4 tasks per worker thread left
+    for the balance at the end. At most 2 tasks per worker thread are in flight. Workers
+    return rows as Parquet bytes (:func:`encode_result`), so that the process writing the
+    folder only writes bytes.
+
+    Parameters
+    ----------
+    workers : int
+        Local processes; 1 runs in this process. Ignored with ``client``.
+    client : distributed.Client, optional
+    deferred : callable, optional
+        Context manager in which no signal may interrupt (a worker being started).
+    task_seconds : float
+        Target task duration [s].
+    """
+
+    def __init__(self, workers=1, client=None, deferred=None, *, task_seconds=TASK_SECONDS):
+        self.workers = workers
+        self.client = client
+        self.deferred = deferred or nullcontext
+        self.task_seconds = task_seconds
+        self.pool = None
+        self.dask_ready = False
+        self.startup_seconds = 0.0
+        self.busy_seconds = 0.0
+        self.cpu_seconds = 0.0
+        self.n_tasks = 0
+        self._chunk_seconds = None
+
+    @property
+    def parallelism(self) -> int:
+        """Chunks run at once (worker threads)."""
+        if self.client is not None:
+            try:
+                return max(1, sum(self.client.nthreads().values()))
+            except Exception as exc:  # noqa: BLE001 - the scheduler lost
+                raise _lost(self.client, exc) from None
+        return self.workers
+
+    # -- start-up
+    def _start_pool(self):
+        t0 = time.perf_counter()
+        ctx = mp.get_context("forkserver")
+        ctx.set_forkserver_preload(["bumpsim.studies", "bumpsim.studies._forkserver_warm"])
+        # the forkserver and the resource tracker are started with SIGINT blocked (the mask
+        # is inherited across exec): a Ctrl-C during their start-up reaches this process only
+        from multiprocessing import forkserver, resource_tracker
+        with self.deferred():
+            resource_tracker.ensure_running()   # masks SIGINT itself, unmasks it when done
+            old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+            try:
+                forkserver.ensure_running()
+                self.pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
+                                                initializer=_init_worker,
+                                                initargs=(os.getpid(),))
+            finally:
+                signal.pthread_sigmask(signal.SIG_SETMASK, old)
+            # one task per worker starts them all (a fork each, from the warm server)
+            ready = [self.pool.submit(os.getpid) for _ in range(self.workers)]
+        from concurrent.futures import wait
+        wait(ready)
+        self.startup_seconds += time.perf_counter() - t0
+
+    def _start_dask(self):
+        from ._preload import register_dask_plugin
+        t0 = time.perf_counter()
         try:
-            forkserver.ensure_running()
-            pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
-                                       initializer=_init_worker, initargs=(os.getpid(),))
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+            register_dask_plugin(self.client)
+        except Exception as exc:  # noqa: BLE001 - a lost scheduler or a failing worker
+            raise _lost(self.client, exc) from None
+        self.dask_ready = True
+        self.startup_seconds += time.perf_counter() - t0
 
-    def completed(live):
-        done, _ = wait(live, return_when=FIRST_COMPLETED)
-        return next(iter(done))
+    # -- tasks
+    def _take(self, pending, threads):
+        """The chunks of the next task, taken off the front of ``pending``."""
+        size = 1
+        if self._chunk_seconds:
+            size = max(1, min(round(self.task_seconds / self._chunk_seconds),
+                              len(pending) // (4 * threads)))
+        group = pending[:size]
+        del pending[:size]
+        return group
 
-    def submit(chunk):
-        # a submission may start a worker: no signal may interrupt it half-way (a worker
-        # left half-started would outlive the pool and report a broken pipe)
-        with deferred():
-            return pool.submit(run_chunk, study, chunk)
+    def _account(self, results):
+        for res in results:
+            self.busy_seconds += res.get("seconds", 0.0)
+            self.cpu_seconds += res.get("cpu_seconds", 0.0)
+        n = len(results)
+        if n:
+            mean = sum(r.get("seconds", 0.0) for r in results) / n
+            prev = self._chunk_seconds
+            self._chunk_seconds = mean if prev is None else 0.5 * (prev + mean)
 
-    try:
-        for fut in _windowed(pending, 2 * workers, submit, completed):
-            on_result(fut.result())
-    except BaseException:
-        procs = list(getattr(pool, "_processes", {}).values())
-        for p in procs:           # stop now: the chunks in flight are lost, the rest is kept
+    def map(self, study, chunks, on_result, *, encode=True):
+        """Run ``chunks`` and call ``on_result`` with each chunk's result (in completion
+        order) in this process."""
+        pending = list(chunks)
+        if not pending:
+            return
+        if self.client is not None:
+            self._map_dask(study, pending, on_result, encode)
+        elif self.workers == 1 or (self.pool is None and len(pending) == 1):
+            for chunk in pending:
+                results = run_chunks(study, [chunk], encode)
+                self._account(results)
+                on_result(results[0])
+        else:
+            self._map_pool(study, pending, on_result, encode)
+
+    def _map_pool(self, study, pending, on_result, encode):
+        from concurrent.futures import FIRST_COMPLETED, wait
+        threads = self.workers
+
+        def submit(rest):
+            # a submission may start a worker: no signal may interrupt it half-way (a worker
+            # left half-started would outlive the pool and report a broken pipe)
+            with self.deferred():
+                self.n_tasks += 1
+                return self.pool.submit(run_chunks, study, self._take(rest, threads), encode)
+
+        def completed(live):
+            done, _ = wait(live, return_when=FIRST_COMPLETED)
+            return next(iter(done))
+
+        try:
+            if self.pool is None:
+                self._start_pool()
+            for fut in _windowed(pending, 2 * threads, submit, completed):
+                results = fut.result()
+                self._account(results)
+                for res in results:
+                    on_result(res)
+        except BaseException:
+            self.close(kill=True)
+            raise
+
+    def _map_dask(self, study, pending, on_result, encode):
+        from distributed import wait as dask_wait
+        if not self.dask_ready:
+            self._start_dask()
+        threads = self.parallelism
+        futures = set()
+        client = self.client
+
+        def submit(rest):
+            # the study travels with each task (a few kB): scattered data would be lost with
+            # the worker holding it, and a killed worker must cost only its task
+            fut = client.submit(run_chunks, study, self._take(rest, threads), encode,
+                                pure=False)
+            self.n_tasks += 1
+            futures.add(fut)
+            return fut
+
+        def completed(live):
             try:
-                p.kill()
-            except (OSError, AttributeError, ValueError):
-                pass
-        for p in procs:
+                with client.as_current():
+                    dask_wait(list(live), return_when="FIRST_COMPLETED")
+            except Exception as exc:  # noqa: BLE001 - the scheduler lost: futures cancelled
+                raise _lost(client, exc) from None
+            return next(f for f in live if f.done())
+
+        try:
+            for fut in _windowed(pending, 2 * threads, submit, completed):
+                try:
+                    results = fut.result()
+                except Exception as exc:  # noqa: BLE001 - a lost scheduler or worker failure
+                    raise _lost(client, exc) from None
+                futures.discard(fut)
+                fut.release()
+                self._account(results)
+                for res in results:
+                    on_result(res)
+        except BaseException:
             try:
-                p.join(5)
-            except (OSError, AttributeError, ValueError, AssertionError):
+                client.cancel(list(futures))
+            except Exception:  # noqa: BLE001 - the scheduler may be gone
                 pass
-        pool.shutdown(wait=True, cancel_futures=True)
-        raise
-    pool.shutdown(wait=True)
+            raise
+
+    def close(self, *, kill=False):
+        """Stop the pool (``kill``: at once, the chunks in flight are lost, the rest is
+        kept). A Dask client is left to its owner."""
+        if self.pool is None:
+            return
+        pool, self.pool = self.pool, None
+        if kill:
+            procs = list(getattr(pool, "_processes", {}).values())
+            for p in procs:
+                try:
+                    p.kill()
+                except (OSError, AttributeError, ValueError):
+                    pass
+            for p in procs:
+                try:
+                    p.join(5)
+                except (OSError, AttributeError, ValueError, AssertionError):
+                    pass
+        pool.shutdown(wait=True, cancel_futures=kill)
 
 
 _ADDRESS_RE = re.compile(r"^(?:(tcp|tls)://)?(\[[0-9a-fA-F:]+\]|[A-Za-z0-9_.\-]+):(\d{1,5})$")
@@ -650,47 +869,6 @@ def connect_scheduler(address, timeout=5.0):
     return client
 
 
-def _run_dask(study, pending, on_result, client):
-    from distributed import wait as dask_wait
-    try:
-        n_threads = max(1, sum(client.nthreads().values()))
-        client.run(_warm_worker)
-        # the study travels with each task (a few kB): scattered data would be lost with the
-        # worker holding it, and a killed worker must cost only its task
-    except Exception as exc:  # noqa: BLE001
-        raise _lost(client, exc) from None
-    futures = set()
-
-    def submit(chunk):
-        fut = client.submit(run_chunk, study, chunk, pure=False)
-        futures.add(fut)
-        return fut
-
-    def completed(live):
-        try:
-            with client.as_current():
-                dask_wait(list(live), return_when="FIRST_COMPLETED")
-        except Exception as exc:  # noqa: BLE001 - the scheduler lost: futures cancelled
-            raise _lost(client, exc) from None
-        return next(f for f in live if f.done())
-
-    try:
-        for fut in _windowed(pending, 2 * n_threads, submit, completed):
-            try:
-                result = fut.result()
-            except Exception as exc:  # noqa: BLE001 - a lost scheduler or worker failure
-                raise _lost(client, exc) from None
-            futures.discard(fut)
-            fut.release()
-            on_result(result)
-    except BaseException:
-        try:
-            client.cancel(list(futures))
-        except Exception:  # noqa: BLE001 - the scheduler may be gone
-            pass
-        raise
-
-
 def _close_client(client):
     """Close a client made here, also when its scheduler is gone (no error, a short wait)."""
     try:
@@ -729,6 +907,17 @@ class StudyRun:
         Whether every chunk is finished (and the final tables written).
     notes : list of str
         Damage found in the folder and repaired (chunks recomputed), in words.
+    startup_seconds : float
+        Part of ``compute_seconds`` spent starting the executor [s] (the process pool and
+        its kernels, or the warm-up of the Dask workers).
+    busy_seconds, cpu_seconds : float
+        Sum over the chunks run of their compute wall time and CPU time [s].
+    parallelism : int
+        Chunks run at once (worker threads).
+    timeline : list of (float, int)
+        Per committed chunk: seconds since the execution started, and its crossings.
+    n_tasks : int
+        Tasks submitted (a task runs one or several chunks).
     """
 
     out: Path
@@ -741,13 +930,33 @@ class StudyRun:
     compute_seconds: float
     complete: bool
     notes: list = field(default_factory=list)
+    startup_seconds: float = 0.0
+    busy_seconds: float = 0.0
+    cpu_seconds: float = 0.0
+    parallelism: int = 1
+    timeline: list = field(default_factory=list)
+    n_tasks: int = 0
 
     @property
     def crossings_per_second(self) -> float | None:
-        """Throughput of this run over the chunks it ran [1/s]; None if none was run."""
+        """Throughput of this run over the chunks it ran [1/s], start-up included; None if
+        none was run."""
         if self.compute_seconds <= 0 or self.n_run_crossings == 0:
             return None
         return self.n_run_crossings / self.compute_seconds
+
+    @property
+    def steady_crossings_per_second(self) -> float | None:
+        """Throughput once every worker thread has delivered its first chunk [1/s]: the
+        crossings committed after the ``parallelism``-th chunk over the time from it to the
+        last; None with too few chunks."""
+        k = self.parallelism
+        if len(self.timeline) <= k:
+            return None
+        t_a = self.timeline[k - 1][0]
+        span = self.timeline[-1][0] - t_a
+        n = sum(c for _, c in self.timeline[k:])
+        return n / span if span > 0 else None
 
 
 class StudyInterrupted(Exception):
@@ -766,6 +975,152 @@ class StudyInterrupted(Exception):
         self.signum = signum
         self.n_done = n_done
         self.n_chunks = n_chunks
+
+
+def _check_workers(workers) -> int:
+    if workers is None:
+        workers = os.cpu_count() or 1
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError(f"workers must be an integer >= 1, got {workers!r}")
+    return workers
+
+
+def scheduler_client(scheduler):
+    """``(client, owned)`` for a ``scheduler`` argument: None, an address (a client is made
+    here, ``owned``: close it with :func:`close_client`) or a ``distributed.Client``."""
+    if isinstance(scheduler, str):
+        return connect_scheduler(scheduler), True
+    return scheduler, False
+
+
+def close_client(client, owned):
+    """Close a client made by :func:`scheduler_client` (also when its scheduler is gone)."""
+    if owned and client is not None:
+        _close_client(client)
+
+
+class _Session:
+    """One run of a study into its folder, under the lock: the finished chunks, the executor,
+    the commits, the counters and the progress bar (:func:`study_session`)."""
+
+    def __init__(self, study, out, manifest, done, notes, executor, signals, bar):
+        self.study = study
+        self.out = out
+        self.manifest = manifest
+        self.done = done
+        self.notes = notes
+        self.executor = executor
+        self.signals = signals
+        self.bar = bar
+        self.n_run = self.n_skipped = self.n_crossings = 0
+        self.timeline = []
+        self.t_exec = time.perf_counter()
+        self.t_last = self.t_exec
+
+    def run(self, chunks):
+        """Run the chunks not yet finished and commit each as it arrives."""
+        pending = [c for c in chunks if c.id not in self.done]
+        self.n_skipped += len(chunks) - len(pending)
+        if self.bar is not None:
+            self.bar.update(sum(c.n_crossings(self.study) for c in chunks
+                                if c.id in self.done))
+        if not pending:
+            return
+        # the folder is no longer complete: nothing may vouch for the old tables
+        (self.out / "summary.json").unlink(missing_ok=True)
+        sizes = {c.id: c.n_crossings(self.study) for c in pending}
+
+        def on_result(result):
+            with self.signals.deferred():
+                _commit(self.out, result, self.manifest)
+                self.done.add(result["id"])
+                self.n_run += 1
+                self.n_crossings += sizes[result["id"]]
+                self.timeline.append((time.perf_counter() - self.t_exec, sizes[result["id"]]))
+            if self.bar is not None:
+                self.bar.update(sizes[result["id"]])
+
+        try:
+            self.executor.map(self.study, pending, on_result)
+        finally:
+            self.t_last = time.perf_counter()
+
+    def deferred(self):
+        return self.signals.deferred()
+
+    def result(self, n_crossings, n_chunks, complete, t_start) -> StudyRun:
+        ex = self.executor
+        try:
+            parallelism = ex.parallelism
+        except InputError:
+            parallelism = 1
+        return StudyRun(self.out, n_crossings, n_chunks, self.n_run, self.n_skipped,
+                        self.n_crossings, time.perf_counter() - t_start,
+                        self.t_last - self.t_exec, complete, list(self.notes),
+                        ex.startup_seconds, ex.busy_seconds, ex.cpu_seconds, parallelism,
+                        list(self.timeline), ex.n_tasks)
+
+
+@contextmanager
+def study_session(study: Study, out, plan, *, workers=None, scheduler=None, progress=False,
+                  say=None, n_chunks=None):
+    """Run a study into ``out``: the frame every study kind shares (:func:`run_study`).
+
+    Before anything is written the arguments and the folder are checked and the scheduler
+    is reached; then signals are caught, the folder's lock is taken, the folder prepared
+    (``study.json``), every finished chunk of ``plan`` verified (damage said through ``say``)
+    and an :class:`Executor` made. Yields the :class:`_Session`; on the way out the executor
+    and a client made here are closed. A dead pool worker becomes an :class:`InputError`, a
+    SIGINT/SIGTERM a :class:`StudyInterrupted` (``n_chunks``: the number of chunks of the
+    study, named in its message when given).
+    """
+    workers = _check_workers(workers)
+    out = Path(out)
+    check_folder(out, study)                      # reads only: nothing before the lock
+    client, owned = scheduler_client(scheduler)
+    signals = _Signals()
+    session = None
+    try:
+        with signals, FolderLock(out):
+            _prepare(out, study)
+            manifest = Manifest(out).load()
+            done, notes = verify_chunks(out, study, plan, manifest)
+            for note in notes:
+                if say is not None:
+                    say(note)
+            if notes:
+                (out / "summary.json").unlink(missing_ok=True)
+            bar = None
+            if progress:
+                from tqdm import tqdm
+                bar = tqdm(total=study.n_crossings, unit="crossing", file=sys.stderr,
+                           mininterval=0.5, smoothing=0.1, desc=f"study {study.name}")
+            n_pending = len(plan) - len(done)
+            executor = Executor(min(workers, max(1, n_pending)), client, signals.deferred)
+            session = _Session(study, out, manifest, set(done), notes, executor, signals, bar)
+            try:
+                yield session
+            except BrokenProcessPool:
+                if signals.received is None:
+                    raise InputError("a worker process of the study died (killed, or out of "
+                                     "memory); the finished chunks are kept: run the same "
+                                     "command again to resume") from None
+                raise _Stop(signals.received) from None
+            finally:
+                executor.close()
+                if bar is not None:
+                    bar.close()
+    except (_Stop, KeyboardInterrupt) as exc:
+        signum = exc.signum if isinstance(exc, _Stop) else signal.SIGINT
+        name = signal.Signals(signum).name
+        n_done = len(session.done) if session is not None else 0
+        total = f" of {n_chunks}" if n_chunks is not None else ""
+        raise StudyInterrupted(
+            f"stopped by {name}: {n_done}{total} chunks finished and kept in {out}; run the "
+            f"same command again to resume", signum, n_done,
+            n_chunks if n_chunks is not None else len(plan)) from None
+    finally:
+        close_client(client, owned)
 
 
 def run_study(study: Study, out, *, workers=None, scheduler=None, progress=False,
@@ -811,90 +1166,16 @@ def run_study(study: Study, out, *, workers=None, scheduler=None, progress=False
         return STUDY_KINDS[study.kind].run(study, out, workers=workers, scheduler=scheduler,
                                            progress=progress, finish=finish, plots=plots,
                                            say=say)
-    if workers is None:
-        workers = os.cpu_count() or 1
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise InputError(f"workers must be an integer >= 1, got {workers!r}")
     t_start = time.perf_counter()
-    out = Path(out)
-    check_folder(out, study)                      # reads only
-    client, owns = None, False
-    if isinstance(scheduler, str):
-        client, owns = connect_scheduler(scheduler), True
-    elif scheduler is not None:                   # a distributed.Client given by a caller
-        client = scheduler
-    counter = {"run": 0, "crossings": 0, "done": 0}
-    n_chunks = count_chunks(study)
-    signals = _Signals()
-    try:
-        with signals, FolderLock(out):
-            _prepare(out, study)
-            chunks = plan_chunks(study)
-            manifest = Manifest(out).load()
-            done, notes = verify_chunks(out, study, chunks, manifest)
-            for note in notes:
-                if say is not None:
-                    say(note)
-            pending = [c for c in chunks if c.id not in done]
-            counter["done"] = len(done)
-            if pending:
-                # the folder is no longer complete: nothing may vouch for the old tables
-                (out / "summary.json").unlink(missing_ok=True)
-            n_done = sum(c.n_crossings(study) for c in chunks if c.id in done)
-            bar = None
-            if progress:
-                from tqdm import tqdm
-                bar = tqdm(total=study.n_crossings, initial=n_done, unit="crossing",
-                           file=sys.stderr, mininterval=0.5, smoothing=0.1,
-                           desc=f"study {study.name}")
-            sizes = {c.id: c.n_crossings(study) for c in pending}
-
-            def on_result(result):
-                with signals.deferred():
-                    _commit(out, result, manifest)
-                    counter["run"] += 1
-                    counter["done"] += 1
-                    counter["crossings"] += sizes[result["id"]]
-                if bar is not None:
-                    bar.update(sizes[result["id"]])
-
-            t_exec = time.perf_counter()
-            try:
-                if pending:
-                    if client is not None:
-                        _run_dask(study, pending, on_result, client)
-                    elif workers == 1 or len(pending) == 1:
-                        _run_serial(study, pending, on_result)
-                    else:
-                        _run_pool(study, pending, on_result, min(workers, len(pending)),
-                                  signals.deferred)
-            except BrokenProcessPool:
-                if signals.received is None:
-                    raise InputError("a worker process of the study died (killed, or out of "
-                                     "memory); the finished chunks are kept: run the same "
-                                     "command again to resume") from None
-                raise _Stop(signals.received) from None
-            finally:
-                if bar is not None:
-                    bar.close()
-            compute_seconds = time.perf_counter() - t_exec
-            complete = counter["done"] == len(chunks)
-            if complete and finish:
-                with signals.deferred():
-                    write_outputs(out, study, plots=plots)
-    except (_Stop, KeyboardInterrupt) as exc:
-        signum = exc.signum if isinstance(exc, _Stop) else signal.SIGINT
-        name = signal.Signals(signum).name
-        raise StudyInterrupted(
-            f"stopped by {name}: {counter['done']} of {n_chunks} chunks finished and kept in "
-            f"{out}; run the same command again to resume", signum, counter["done"],
-            n_chunks) from None
-    finally:
-        if owns:
-            _close_client(client)
-    return StudyRun(out, study.n_crossings, len(chunks), counter["run"],
-                    len(chunks) - len(pending), counter["crossings"],
-                    time.perf_counter() - t_start, compute_seconds, complete, notes)
+    chunks = plan_chunks(study)
+    with study_session(study, out, chunks, workers=workers, scheduler=scheduler,
+                       progress=progress, say=say, n_chunks=len(chunks)) as session:
+        session.run(chunks)
+        complete = len(session.done) == len(chunks)
+        if complete and finish:
+            with session.deferred():
+                write_outputs(session.out, study, plots=plots)
+    return session.result(study.n_crossings, len(chunks), complete, t_start)
 
 
 def write_outputs(out, study: Study, *, plots=True) -> dict:
