@@ -11,7 +11,6 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import time
 
 import numpy as np
@@ -22,6 +21,7 @@ from bumpsim.studies import crossing_rows, finished_chunks, read_rows, run_study
 from bumpsim.studies.adaptive import fleet_status, plan_fleet_chunks
 from bumpsim.studies.traffic import batch_size, max_batches
 from bumpsim.studies.run import rows_equal
+from study_helpers import study_command
 
 FLEET = {
     "name": "tiny-fleet",
@@ -153,8 +153,7 @@ def test_sigkill_then_resume_gives_the_rows_of_an_uninterrupted_run(serial, tmp_
     toml = tmp_path / "fleet.toml"
     toml.write_text(_toml(fleet()))
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "bumpsim", "study", str(toml), "--out", str(out),
-           "--workers", "1", "--no-progress", "--no-plots"]
+    cmd = study_command(toml, out, "--workers", 1)
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     deadline = time.monotonic() + 120
@@ -253,8 +252,7 @@ def test_sigterm_stops_a_fleet_study_cleanly_and_it_resumes(serial, tmp_path):
     toml = tmp_path / "fleet.toml"
     toml.write_text(_toml(fleet()))
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "bumpsim", "study", str(toml), "--out", str(out),
-           "--workers", "2", "--no-progress", "--no-plots"]
+    cmd = study_command(toml, out, "--workers", 2)
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
     try:
@@ -273,3 +271,25 @@ def test_sigterm_stops_a_fleet_study_cleanly_and_it_resumes(serial, tmp_path):
         assert not (out / "summary.json").exists()
     assert subprocess.run(cmd, capture_output=True).returncode == 0
     assert rows_equal(read_rows(out), ref)
+
+
+# ----------------------------------------------------------------------------- the search
+@pytest.mark.parametrize("switch, expect", [
+    (37.3, "bracket"), (5.0, "at-min"), (500.0, "never")], ids=["bracket", "at-min", "never"])
+def test_scan_bisect_brackets_the_switch_of_a_step_function(switch, expect):
+    from bumpsim.studies.critical import scan_bisect
+    calls = []
+
+    def met(v):
+        calls.append(v)
+        return v >= switch
+
+    a, b = scan_bisect(met, 10.0, 120.0, 10.0, 0.5)
+    if expect == "at-min":
+        assert (a, b) == (None, 10.0) and calls == [10.0]
+    elif expect == "never":
+        assert (a, b) == (120.0, None) and calls == [10.0 + 10 * i for i in range(12)]
+    else:
+        assert a < switch <= b and b - a <= 0.5
+        assert calls[:4] == [10.0, 20.0, 30.0, 40.0]      # the scan, then bisection in 30..40
+        assert all(30.0 <= v <= 40.0 for v in calls[4:])

@@ -14,21 +14,11 @@ import pytest
 
 from bumpsim.studies import finished_chunks, load_study, read_rows, run_study
 from bumpsim.studies.run import rows_equal
+from study_helpers import grid_toml, start_study
 
 pytest.importorskip("distributed")
 
-STUDY = """\
-name = "dask-kill"
-vehicles = ["passenger-car"]
-speeds_kmh = [30, 40, 50, 60]
-roughness = ["average-principal"]
-realisations = 12
-seed = 5
-chunk_crossings = 4
-[road]
-length = 40.0
-obstacle_at = 15.0
-"""
+STUDY = grid_toml("dask-kill", realisations=12, seed=5)
 
 
 def _free_port():
@@ -69,11 +59,7 @@ def test_killed_scheduler_is_one_line_exit_2_and_the_study_resumes(tmp_path):
                 break
             except OSError:
                 time.sleep(0.2)
-        study = subprocess.Popen(
-            [sys.executable, "-m", "bumpsim", "study", str(toml), "--out", str(out),
-             "--scheduler", address, "--no-progress", "--no-plots"],
-            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-            start_new_session=True)
+        study = start_study(toml, out, "--scheduler", address)
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and not finished_chunks(out):
             time.sleep(0.05)

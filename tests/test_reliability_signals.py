@@ -7,39 +7,23 @@ from __future__ import annotations
 
 import os
 import signal
-import subprocess
-import sys
 import time
 
 import pytest
 
 from bumpsim.studies import finished_chunks, read_rows, run_study, study_from_dict
 from bumpsim.studies.run import rows_equal
+from study_helpers import grid_toml, start_study
 
 psutil = pytest.importorskip("psutil")
 
-STUDY = """\
-name = "signals"
-vehicles = ["passenger-car"]
-speeds_kmh = [30, 40, 50, 60]
-roughness = ["average-principal"]
-realisations = 10
-seed = 3
-chunk_crossings = 4
-[road]
-length = 40.0
-obstacle_at = 15.0
-"""
+STUDY = grid_toml("signals", realisations=40, seed=3)
 
 
 def start(tmp_path, out):
     toml = tmp_path / "s.toml"
     toml.write_text(STUDY)
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "bumpsim", "study", str(toml), "--out", str(out), "--workers",
-         "2", "--no-progress", "--no-plots"], stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE, text=True, start_new_session=True)
-    return toml, proc
+    return toml, start_study(toml, out, "--workers", 2)
 
 
 def wait_for(cond, timeout=60.0):
@@ -83,8 +67,10 @@ def test_signal_mid_run_keeps_finished_chunks_and_says_how_to_resume(tmp_path, s
     toml, proc = start(tmp_path, out)
     try:
         assert wait_for(lambda: len(finished_chunks(out)) >= 1), "the study did not start"
+        # resource tracker, forkserver and both workers: the pool runs (the main process runs
+        # chunks itself while the pool starts)
+        assert wait_for(lambda: len(descendants(proc.pid)) >= 4), "the pool did not start"
         children = descendants(proc.pid)
-        assert children, "the pool has workers"
         if sig == signal.SIGINT:
             os.killpg(proc.pid, sig)        # Ctrl-C reaches the whole process group
         else:
@@ -129,8 +115,8 @@ def test_sigkill_of_the_main_process_leaves_no_live_child(tmp_path):
     _, proc = start(tmp_path, out)
     try:
         assert wait_for(lambda: len(finished_chunks(out)) >= 1)
+        assert wait_for(lambda: len(descendants(proc.pid)) >= 4), "the pool did not start"
         children = descendants(proc.pid)
-        assert len(children) >= 3          # forkserver, resource tracker, workers
         proc.kill()                        # the main process only, not its group
         proc.wait(timeout=30)
         assert_all_gone(children, timeout=30)

@@ -59,6 +59,17 @@ def register(sub):
 
 
 def run(args) -> int:
+    """The ``study`` command; a Ctrl-C before the run catches its signals (while the study
+    is read and checked) stops it as one during the run would, nothing having been written."""
+    try:
+        return _run(args)
+    except KeyboardInterrupt:
+        print("bumpsim study: stopped by SIGINT before the first chunk; run the same command "
+              "again to start it", file=sys.stderr)
+        return 128 + int(signal.SIGINT)
+
+
+def _run(args) -> int:
     import os
 
     from .. import guard

@@ -24,7 +24,7 @@ from .crossing import crossing_rows
 from .run import study_road
 from .spec import MAX_SPEED_KMH, MIN_SPEED_KMH, study_from_dict
 
-__all__ = ["critical_speed", "CriticalSpeed", "CRITERION_NAMES"]
+__all__ = ["critical_speed", "CriticalSpeed", "CRITERION_NAMES", "scan_bisect"]
 
 CRITERION_NAMES = ("field3", "liftoff")
 _AXLES = ("any", "front", "rear")
@@ -202,24 +202,47 @@ def critical_speed(vehicle, obstacle="paper", *, criterion="field3", probability
         return CriticalSpeed(criterion, probability, n_real, speed, bracket, used["n"],
                              evaluations)
 
-    if met(v_lo):
+    lo, hi = scan_bisect(met, v_lo, v_hi, step, tol)
+    if lo is None:
         return result(v_lo, (None, v_lo))
-    lo = v_lo
-    hi = None
-    v = v_lo
-    while v < v_hi:
-        v = min(v + step, v_hi)
-        if met(v):
-            hi = v
-            break
-        lo = v
-    if hi is None:
-        return result(None, (lo, None))
-    while hi - lo > tol:
-        mid = 0.5 * (lo + hi)
-        if met(mid):
-            hi = mid
-        else:
-            lo = mid
     return result(hi, (lo, hi))
 
+
+def scan_bisect(met, lo, hi, step, tol):
+    """Bracket the first ``v`` in ``[lo, hi]`` at which ``met(v)`` holds: ``met`` at ``lo``,
+    then upwards every ``step`` up to ``hi``; the last grid value where it fails and the first
+    where it holds bracket the switch, and bisection narrows the bracket to ``tol``.
+
+    Parameters
+    ----------
+    met : callable
+        ``met(v) -> bool``; called in the order described (each value once is the caller's
+        business).
+    lo, hi, step, tol : float
+        Search range, scan step and final bracket width (in the unit of ``v``).
+
+    Returns
+    -------
+    (float or None, float or None)
+        ``(a, b)``: ``met`` fails at ``a`` and holds at ``b``; ``a`` is None when it holds
+        already at ``lo`` (then ``b = lo``), ``b`` None when it never holds on the grid (then
+        ``a`` is the last grid value, ``hi``).
+    """
+    if met(lo):
+        return None, lo
+    a, b, v = lo, None, lo
+    while v < hi:
+        v = min(v + step, hi)
+        if met(v):
+            b = v
+            break
+        a = v
+    if b is None:
+        return a, None
+    while b - a > tol:
+        mid = 0.5 * (a + b)
+        if met(mid):
+            b = mid
+        else:
+            a = mid
+    return a, b

@@ -25,7 +25,6 @@ scan step can be missed.
 """
 from __future__ import annotations
 
-import math
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field, replace
 
@@ -33,6 +32,7 @@ import pandas as pd
 
 from ..errors import InputError
 from .adaptive import TrafficChunk, batch_chunks, scenarios
+from .critical import _check, scan_bisect
 from .traffic import max_batches
 from .traffic_aggregate import ALL_TRAFFIC, CRITERIA, traffic_table
 
@@ -90,16 +90,6 @@ class FleetSpeedLimit:
                 "evaluations": self.evaluations}
 
 
-def _pos(name, value, unit):
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a number [{unit}], got {value!r}") from None
-    if not math.isfinite(v) or v <= 0:
-        raise InputError(f"{name} must be finite and > 0 [{unit}], got {value!r}")
-    return v
-
-
 def fleet_speed_limit(study, *, target=0.01, criterion="field3", posted_kmh=None,
                       model="shift", decision="upper", min_limit_kmh=10.0,
                       max_limit_kmh=120.0, tolerance_kmh=1.0, scan_step_kmh=10.0, workers=1,
@@ -154,7 +144,7 @@ def fleet_speed_limit(study, *, target=0.01, criterion="field3", posted_kmh=None
                          f"got {model!r}")
     if decision not in DECISIONS:
         raise InputError(f"decision must be one of {', '.join(DECISIONS)}, got {decision!r}")
-    target = _pos("target", target, "-")
+    target = _check("target", target, "-")
     if target >= 1:
         raise InputError(f"target must be < 1 [-], got {target!r}")
     if posted_kmh is None:
@@ -163,14 +153,14 @@ def fleet_speed_limit(study, *, target=0.01, criterion="field3", posted_kmh=None
             raise InputError("give the posted limit under which the study's speeds were "
                              "observed (traffic.speed_limit_kmh in the study, or "
                              "--posted-limit)")
-    posted = _pos("posted limit", posted_kmh, "km/h")
-    lo_lim = _pos("minimum limit", min_limit_kmh, "km/h")
-    hi_lim = _pos("maximum limit", max_limit_kmh, "km/h")
+    posted = _check("posted limit", posted_kmh, "km/h")
+    lo_lim = _check("minimum limit", min_limit_kmh, "km/h")
+    hi_lim = _check("maximum limit", max_limit_kmh, "km/h")
     if hi_lim <= lo_lim:
         raise InputError(f"maximum limit ({hi_lim:g} km/h) must exceed the minimum "
                          f"({lo_lim:g} km/h)")
-    tol = _pos("tolerance", tolerance_kmh, "km/h")
-    step = _pos("scan step", scan_step_kmh, "km/h")
+    tol = _check("tolerance", tolerance_kmh, "km/h")
+    step = _check("scan step", scan_step_kmh, "km/h")
     # a plain sample of all batches to the cap, the same at every limit (common random numbers)
     chunks = [c for b in range(max_batches(study.fleet)) for c in batch_chunks(study, 0, b)]
     per_limit = sum(c.n_crossings(study) for c in chunks)
@@ -205,23 +195,10 @@ def fleet_speed_limit(study, *, target=0.01, criterion="field3", posted_kmh=None
                                used["n"], per_limit, evaluations)
 
     try:
-        if not evaluate(lo_lim):
+        # the search of :func:`.critical.scan_bisect` for the first unacceptable limit
+        lo, hi = scan_bisect(lambda v: not evaluate(v), lo_lim, hi_lim, step, tol)
+        if lo is None:
             return result(None, (None, lo_lim))
-        lo, hi, v = lo_lim, None, lo_lim
-        while v < hi_lim:
-            v = min(v + step, hi_lim)
-            if not evaluate(v):
-                hi = v
-                break
-            lo = v
-        if hi is None:
-            return result(lo, (lo, None))
-        while hi - lo > tol:
-            mid = 0.5 * (lo + hi)
-            if evaluate(mid):
-                lo = mid
-            else:
-                hi = mid
         return result(lo, (lo, hi))
     except BrokenProcessPool:
         raise InputError("a worker process died (killed, or out of memory) during the search; "

@@ -619,9 +619,9 @@ class Executor:
     The pool uses the forkserver with ``bumpsim.studies`` imported and the compiled kernels
     loaded in the server (:mod:`._forkserver_warm`), so a worker is one fork away from work; its
     workers ignore SIGINT/SIGTERM (the main process stops them) and die with the main
-    process. A Dask cluster gets a worker plugin that loads the kernels on every worker,
-    also on one started later (a restarted worker). Either start-up is timed
-    (:attr:`startup_seconds`).
+    process; while the pool starts, this process runs chunks itself. A Dask cluster gets a
+    worker plugin that loads the kernels on every worker, also on one started later (a
+    restarted worker). Either start-up is timed (:attr:`startup_seconds`).
 
     Tasks: at first one chunk each; once results come in, consecutive chunks are grouped so
     that a task lasts about :data:`TASK_SECONDS`, with at least 4 tasks per worker thread left
@@ -683,9 +683,7 @@ class Executor:
                 signal.pthread_sigmask(signal.SIG_SETMASK, old)
             # one task per worker starts them all (a fork each, from the warm server)
             ready = [self.pool.submit(os.getpid) for _ in range(self.workers)]
-        from concurrent.futures import wait
-        wait(ready)
-        self.startup_seconds += time.perf_counter() - t0
+        return t0, ready
 
     def _start_dask(self):
         from ._preload import register_dask_plugin
@@ -718,6 +716,11 @@ class Executor:
             prev = self._chunk_seconds
             self._chunk_seconds = mean if prev is None else 0.5 * (prev + mean)
 
+    def _run_here(self, study, chunk, on_result, encode):
+        results = run_chunks(study, [chunk], encode)
+        self._account(results)
+        on_result(results[0])
+
     def map(self, study, chunks, on_result, *, encode=True):
         """Run ``chunks`` and call ``on_result`` with each chunk's result (in completion
         order) in this process."""
@@ -728,9 +731,7 @@ class Executor:
             self._map_dask(study, pending, on_result, encode)
         elif self.workers == 1 or (self.pool is None and len(pending) == 1):
             for chunk in pending:
-                results = run_chunks(study, [chunk], encode)
-                self._account(results)
-                on_result(results[0])
+                self._run_here(study, chunk, on_result, encode)
         else:
             self._map_pool(study, pending, on_result, encode)
 
@@ -751,7 +752,13 @@ class Executor:
 
         try:
             if self.pool is None:
-                self._start_pool()
+                t0, ready = self._start_pool()
+                # while the pool starts (its server imports bumpsim and loads the kernels,
+                # then forks the workers), this process runs chunks itself
+                while pending and not all(f.done() for f in ready):
+                    self._run_here(study, pending.pop(0), on_result, encode)
+                wait(ready)
+                self.startup_seconds += time.perf_counter() - t0
             for fut in _windowed(pending, 2 * threads, submit, completed):
                 results = fut.result()
                 self._account(results)
