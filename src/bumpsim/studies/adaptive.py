@@ -26,8 +26,9 @@ from ..io.files import atomic_path, write_json
 from . import run as _run
 from .crossing import crossing_rows
 from .spec import Study
-from .traffic import MAX_SCENARIO_CROSSINGS, batch_draws, batch_size, max_batches
-from .traffic_aggregate import (CRITERIA, band_table, strata_table, traffic_markdown,
+from .traffic import (MAX_SCENARIO_CROSSINGS, batch_draws, batch_plan, batch_size,
+                      max_batches)
+from .traffic_aggregate import (CRITERIA, band_table, crossing_flags, strata_table, traffic_markdown,
                                 traffic_table, write_csv_with_units)
 
 __all__ = ["TrafficChunk", "plan_fleet_chunks", "run_fleet_study", "fleet_status",
@@ -38,6 +39,12 @@ FLEET_ROW_KEYS = ["crossing", "batch", "vehicle", "speed_band", "speed_kmh", "ro
                   "obstacle", "sample", "seed", "axle"]
 
 
+#: The allocations of :data:`.traffic.ALLOCATIONS` in words (``traffic.md``).
+ALLOCATION_WORDS = {"proportional": "proportional allocation",
+                    "neyman": "Neyman allocation after the first batch: crossings in "
+                              "proportion to stratum weight x estimated standard deviation"}
+
+
 def scenarios(study: Study) -> list:
     """The (roughness index, obstacle index) pairs of a fleet study, in study order."""
     return [(ir, io) for ir in range(len(study.roughness)) for io in range(len(study.obstacles))]
@@ -45,12 +52,15 @@ def scenarios(study: Study) -> list:
 
 @dataclass(frozen=True)
 class TrafficChunk:
-    """Crossings ``k0 <= k < k1`` of batch ``batch`` of scenario ``scenario``."""
+    """Crossings ``k0 <= k < k1`` of batch ``batch`` of scenario ``scenario``; ``plan``: the
+    strata of the batch (:func:`.traffic.batch_plan`), None for the proportional allocation
+    (the id does not depend on it: the plan is a function of the batches before)."""
 
     scenario: int
     batch: int
     k0: int
     k1: int
+    plan: tuple | None = None
 
     @property
     def id(self) -> str:
@@ -64,11 +74,41 @@ class TrafficChunk:
         return run_traffic_chunk(study, self)
 
 
-def batch_chunks(study: Study, scenario: int, batch: int) -> list:
-    """The chunks of one batch of one scenario (fixed by the study)."""
+def batch_chunks(study: Study, scenario: int, batch: int, plan=None) -> list:
+    """The chunks of one batch of one scenario (fixed by the study; ``plan`` the batch's
+    strata when the allocation depends on the batches before, :func:`next_plan`)."""
     bs = batch_size(study.fleet)
     step = max(1, study.chunk_crossings)
-    return [TrafficChunk(scenario, batch, k0, min(k0 + step, bs)) for k0 in range(0, bs, step)]
+    return [TrafficChunk(scenario, batch, k0, min(k0 + step, bs), plan)
+            for k0 in range(0, bs, step)]
+
+
+def stratum_counts(study: Study, rows: pd.DataFrame, scenario: int, batches: int) -> list:
+    """Per stratum of the fleet (order of :meth:`.traffic.Fleet.strata`), over batches
+    ``0 .. batches - 1`` of a scenario: ``n`` crossings and ``k``, the crossings meeting each
+    criterion of :data:`.traffic_aggregate.CRITERIA`."""
+    fleet = study.fleet
+    ir, io = scenarios(study)[scenario]
+    sub = rows[(rows["roughness"] == study.roughness[ir])
+               & (rows["obstacle"] == study.obstacles[io].label) & (rows["batch"] < batches)]
+    per = crossing_flags(sub)
+    g = per.groupby(["vehicle", "speed_band"])
+    n = g.size()
+    k = {c: g[c].sum() for c in CRITERIA}
+    out = []
+    for iv, ih, _ in fleet.strata():
+        key = (fleet.classes[iv].name, ih)
+        out.append({"n": int(n.get(key, 0)), "k": [int(k[c].get(key, 0)) for c in CRITERIA]})
+    return out
+
+
+def next_plan(study: Study, rows: pd.DataFrame, scenario: int, batch: int):
+    """The strata of batch ``batch`` of a scenario when the allocation depends on the batches
+    before it (``monte_carlo.allocation = "neyman"``), from their rows; None otherwise."""
+    fleet = study.fleet
+    if not fleet.mc.stratified or fleet.mc.allocation == "proportional":
+        return None
+    return batch_plan(fleet, batch, stratum_counts(study, rows, scenario, batch))
 
 
 def plan_fleet_chunks(study: Study) -> list:
@@ -90,7 +130,7 @@ def run_traffic_chunk(study: Study, chunk: TrafficChunk) -> dict:
     ir, io = scenarios(study)[chunk.scenario]
     rough = study.roughness[ir]
     obstacle = study.obstacles[io].label
-    draws = batch_draws(fleet, study.seed, chunk.batch, chunk.k0, chunk.k1)
+    draws = batch_draws(fleet, study.seed, chunk.batch, chunk.k0, chunk.k1, chunk.plan)
     records = []
     for k, d in enumerate(draws, start=chunk.k0):
         vehicle = fleet.classes[d.iv].vehicle
@@ -196,16 +236,18 @@ def run_fleet_study(study: Study, out, *, workers=None, scheduler=None, progress
     n_scen = len(scenarios(study))
     plan = plan_fleet_chunks(study)
     status = [None] * n_scen
+    plans = [None] * n_scen        # strata of each scenario's next batch (Neyman allocation)
     with _run.study_session(study, out, plan, workers=workers, scheduler=scheduler,
                             progress=progress, say=say) as session:
         for b in range(max_batches(fleet)):
             active = [s for s in range(n_scen) if status[s] is None or not status[s]["stop"]]
             if not active:
                 break
-            session.run([c for s in active for c in batch_chunks(study, s, b)])
+            session.run([c for s in active for c in batch_chunks(study, s, b, plans[s])])
             rows = _run.read_rows(session.out)
             for s in active:
                 status[s] = fleet_status(study, rows, s, b + 1)
+                plans[s] = next_plan(study, rows, s, b + 1)
         complete = all(st is not None and st["stop"] for st in status)
         if complete and finish:
             with session.deferred():
@@ -244,8 +286,10 @@ def write_fleet_outputs(out, study: Study, status, *, plots=True) -> dict:
         write_csv_with_units(bands, tmp)
     with atomic_path(out / "strata.csv") as tmp:
         write_csv_with_units(strata_table(rows, fleet), tmp)
-    design = ("stratified over vehicle class and speed band (proportional allocation)"
-              if fleet.mc.stratified else "plain random sampling")
+    design = "plain random sampling"
+    if fleet.mc.stratified:
+        design = (f"stratified over vehicle class and speed band "
+                  f"({ALLOCATION_WORDS[fleet.mc.allocation]})")
     volume = (f"; {fleet.vehicles_per_day:g} vehicles per day"
               if fleet.vehicles_per_day is not None else "")
     head = (f"# Study {study.name}: traffic-level adherence risk\n\n"

@@ -161,7 +161,12 @@ def fleet_speed_limit(study, *, target=0.01, criterion="field3", posted_kmh=None
                          f"({lo_lim:g} km/h)")
     tol = _check("tolerance", tolerance_kmh, "km/h")
     step = _check("scan step", scan_step_kmh, "km/h")
-    # a plain sample of all batches to the cap, the same at every limit (common random numbers)
+    # a plain sample of all batches to the cap, the same at every limit (common random
+    # numbers): the proportional allocation (a Neyman one would differ between limits)
+    fleet0 = study.fleet
+    if fleet0.mc.allocation != "proportional":
+        study = replace(study, fleet=replace(fleet0, mc=replace(fleet0.mc,
+                                                                allocation="proportional")))
     chunks = [c for b in range(max_batches(study.fleet)) for c in batch_chunks(study, 0, b)]
     per_limit = sum(c.n_crossings(study) for c in chunks)
     from .run import Executor, close_client, scheduler_client

@@ -33,7 +33,8 @@ from ..errors import InputError
 
 __all__ = ["SpeedDistribution", "SPEED_DISTRIBUTIONS", "SpeedBands", "FleetClass",
            "MonteCarlo", "Fleet", "Draw", "fleet_from_dict", "speed_distribution",
-           "batch_draws", "batch_size", "max_batches", "Z85", "FLEET_KEYS"]
+           "batch_draws", "batch_size", "max_batches", "Z85", "FLEET_KEYS", "batch_plan",
+           "ALLOCATIONS", "neyman_counts"]
 
 #: Standard normal quantile of 0.85: ``mean = v85 - Z85 * std`` for a normal speed distribution.
 Z85 = float(ndtri(0.85))   # 1.0364333894937898
@@ -484,6 +485,10 @@ class MonteCarlo:
         Stratified sampling over (vehicle class, speed band) (default) or plain sampling.
     min_per_stratum : int
         Crossings of every stratum per batch, at least [-] (>= 2 for a variance estimate).
+    allocation : str
+        How a stratified batch is shared among the strata (:data:`ALLOCATIONS`):
+        ``"proportional"`` (default) or ``"neyman"`` (after the first batch, in proportion to
+        weight x estimated standard deviation).
     """
 
     crossings: int = 2000
@@ -491,11 +496,15 @@ class MonteCarlo:
     target_halfwidth: float | None = None
     stratified: bool = True
     min_per_stratum: int = 2
+    allocation: str = "proportional"
 
     def to_dict(self) -> dict:
-        return {"crossings": self.crossings, "batch_crossings": self.batch_crossings,
-                "target_halfwidth": self.target_halfwidth, "stratified": self.stratified,
-                "min_per_stratum": self.min_per_stratum}
+        d = {"crossings": self.crossings, "batch_crossings": self.batch_crossings,
+             "target_halfwidth": self.target_halfwidth, "stratified": self.stratified,
+             "min_per_stratum": self.min_per_stratum}
+        if self.allocation != "proportional":   # the hash of a proportional study is kept
+            d["allocation"] = self.allocation
+        return d
 
 
 @dataclass(frozen=True)
@@ -561,7 +570,7 @@ class Fleet:
 _FLEET_ENTRY_KEYS = {"vehicle", "share", "speed"}
 _TRAFFIC_KEYS = {"vehicles_per_day", "speed_bands", "speed_limit_kmh"}
 _MC_KEYS = {"crossings", "batch_crossings", "target_halfwidth", "stratified",
-            "min_per_stratum"}
+            "min_per_stratum", "allocation"}
 
 
 def fleet_from_dict(data: dict, base_dir=None) -> Fleet:
@@ -645,8 +654,15 @@ def fleet_from_dict(data: dict, base_dir=None) -> Fleet:
     if not isinstance(strat, bool):
         raise _err("monte_carlo.stratified", f"must be true or false, got {strat!r}")
     mps = _integer("monte_carlo.min_per_stratum", mc.get("min_per_stratum", 2), 1)
+    alloc = mc.get("allocation", "proportional")
+    if not isinstance(alloc, str) or alloc not in ALLOCATIONS:
+        raise _err("monte_carlo.allocation", f"must be one of {', '.join(ALLOCATIONS)}, got "
+                                             f"{alloc!r}")
+    if alloc != "proportional" and not strat:
+        raise _err("monte_carlo.allocation", f"{alloc!r} needs stratified sampling "
+                                             f"(monte_carlo.stratified = true)")
     fleet = Fleet(tuple(classes), bands, volume,
-                  MonteCarlo(crossings, batch, target, strat, mps), limit)
+                  MonteCarlo(crossings, batch, target, strat, mps, alloc), limit)
     if strat and batch_size(fleet) > crossings:
         raise _err("monte_carlo.crossings", f"{crossings} is fewer than one stratified batch "
                                             f"({batch_size(fleet)} crossings: "
@@ -690,16 +706,18 @@ def _unit(word) -> float:
     return (float(int(word) >> 11) + 0.5) * 2.0 ** -53
 
 
-def batch_draws(fleet: Fleet, seed: int, batch: int, k0: int = 0, k1: int | None = None) -> list:
+def batch_draws(fleet: Fleet, seed: int, batch: int, k0: int = 0, k1: int | None = None,
+                plan=None) -> list:
     """The crossings ``k0 <= k < k1`` of batch ``batch`` of a scenario, in order (a function of
     the study only; default: the whole batch).
 
-    Stratified: for every stratum ``(iv, ih)`` with ``n`` crossings per batch, samples
-    ``j = batch * n ... (batch + 1) * n - 1``; the speed is the quantile ``e_h + u (e_h+1 -
-    e_h)`` of the class's law (``e`` the band limits as probabilities). Plain: crossings
-    ``j = batch * B ... (batch + 1) * B - 1``, the class drawn by its share, the speed from its
-    whole law. Random numbers: ``SeedSequence(seed, spawn_key=(key, iv, ih, j))`` (stratified)
-    or ``(key, j)`` (plain).
+    Stratified: the batch gives stratum ``(iv, ih)`` ``n`` crossings, the samples ``j = j0 ...
+    j0 + n - 1`` of the stratum (``plan``: the ``(iv, ih, n, j0)`` of every stratum, from
+    :func:`batch_plan`; default the proportional allocation, ``j0 = batch n``); the speed is
+    the quantile ``e_h + u (e_h+1 - e_h)`` of the class's law (``e`` the band limits as
+    probabilities). Plain: crossings ``j = batch * B ... (batch + 1) * B - 1``, the class drawn
+    by its share, the speed from its whole law. Random numbers: ``SeedSequence(seed,
+    spawn_key=(key, iv, ih, j))`` (stratified) or ``(key, j)`` (plain).
 
     Returns
     -------
@@ -709,12 +727,14 @@ def batch_draws(fleet: Fleet, seed: int, batch: int, k0: int = 0, k1: int | None
     k1 = bs if k1 is None else min(k1, bs)
     out = []
     if fleet.mc.stratified:
+        if plan is None:
+            plan = batch_plan(fleet, batch)
         start = 0                                   # position of the stratum in the batch
-        for iv, ih, n in fleet.allocation():
+        for iv, ih, n, j0 in plan:
             a, b = max(k0, start), min(k1, start + n)
             if a < b:
                 e = fleet.band_edges(iv)
-                js = range(batch * n + a - start, batch * n + b - start)
+                js = range(j0 + a - start, j0 + b - start)
                 words = [_words(seed, (_KEY_STRATIFIED, iv, ih, j)) for j in js]
                 u = np.array([e[ih] + _unit(w[0]) * (e[ih + 1] - e[ih]) for w in words])
                 v = fleet.classes[iv].speed.ppf(u)
@@ -733,14 +753,109 @@ def batch_draws(fleet: Fleet, seed: int, batch: int, k0: int = 0, k1: int | None
         v = float(dist.ppf(u))
         out.append(Draw(iv, fleet.bands.band_of(dist, u, v), j, v, int(w[1] >> np.uint64(1))))
     return out
-    cum = np.cumsum([c.share for c in fleet.classes])
-    B = fleet.mc.batch_crossings
-    for j in range(batch * B, (batch + 1) * B):
-        w = _words(seed, (_KEY_PLAIN, j))
-        iv = min(int(np.searchsorted(cum, _unit(w[0]) * cum[-1], side="right")),
-                 len(cum) - 1)
-        dist = fleet.classes[iv].speed
-        u = _unit(w[2])
-        v = float(dist.ppf(u))
-        out.append(Draw(iv, fleet.bands.band_of(dist, u, v), j, v, int(w[1] >> np.uint64(1))))
-    return out
+
+
+# ----------------------------------------------------------------------------- allocation
+def _proportional(fleet: Fleet, counts) -> list:
+    return [n for _, _, n in fleet.allocation()]
+
+
+def neyman_counts(weights, stds, total: int, floor: int) -> list:
+    """Neyman allocation of ``total`` crossings: ``n_h`` proportional to ``W_h S_h``, at least
+    ``floor`` in every stratum, summing to ``total`` exactly.
+
+    Strata whose share falls below the floor get the floor and the rest is shared among the
+    others in proportion to ``W_h S_h`` (repeated until no share is below the floor); the
+    shares are rounded by largest remainders. Where every ``W_h S_h`` is 0 the shares follow
+    ``W_h``.
+
+    Parameters
+    ----------
+    weights : array_like of float
+        Stratum probabilities ``W_h`` [-].
+    stds : array_like of float
+        Standard deviations ``S_h`` of the indicator in each stratum [-].
+    total, floor : int
+        Crossings to allocate and the least per stratum [-] (``total >= floor x strata``).
+
+    Returns
+    -------
+    list of int
+    """
+    w = np.asarray(weights, dtype=float)
+    a = w * np.asarray(stds, dtype=float)
+    if not a.sum() > 0:
+        a = w.copy()
+    H = len(a)
+    if total < floor * H:
+        raise ValueError(f"{total} crossings cannot give {H} strata {floor} each")
+    fixed = np.zeros(H, dtype=bool)
+    while True:
+        free = ~fixed
+        rest = total - floor * int(fixed.sum())
+        x = np.full(H, float(floor))
+        if a[free].sum() > 0:
+            x[free] = rest * a[free] / a[free].sum()
+        else:
+            x[free] = rest / max(1, int(free.sum()))
+        low = free & (x < floor)
+        if not low.any():
+            break
+        fixed |= low
+    n = np.floor(x + 1e-9).astype(int)
+    n[fixed] = floor
+    short = total - int(n.sum())
+    order = [i for i in np.argsort(-(x - n), kind="stable") if not fixed[i]]
+    for i in order[:max(0, short)]:
+        n[i] += 1
+    return [int(v) for v in n]
+
+
+def _neyman(fleet: Fleet, counts) -> list:
+    """After the first batch: :func:`neyman_counts` with ``S_h`` the larger of the estimated
+    standard deviations of the reported indicators (field 3, lift-off) in the stratum,
+    ``sqrt(q (1 - q))`` with ``q = (k + 1/2) / (n + 1)`` (never 0: a stratum with no hit yet
+    keeps a share)."""
+    if counts is None:                              # the first batch: proportional
+        return _proportional(fleet, None)
+    stds = []
+    for c in counts:
+        q = [(k + 0.5) / (c["n"] + 1.0) for k in c["k"]]
+        stds.append(max(math.sqrt(v * (1.0 - v)) for v in q) if q else 0.5)
+    return neyman_counts([w for _, _, w in fleet.strata()], stds, batch_size(fleet),
+                         fleet.mc.min_per_stratum)
+
+
+#: How a stratified batch is shared among the strata: name -> ``f(fleet, counts)`` -> crossings
+#: per stratum (in the order of :meth:`Fleet.strata`), ``counts`` those of the batches so far
+#: (None for the first batch; see :func:`batch_plan`).
+ALLOCATIONS = {"proportional": _proportional, "neyman": _neyman}
+
+
+def batch_plan(fleet: Fleet, batch: int, counts=None) -> tuple:
+    """The strata of batch ``batch``: ``((iv, ih, n, j0), ...)`` in the order of
+    :meth:`Fleet.strata`, ``n`` crossings from sample number ``j0`` on.
+
+    Parameters
+    ----------
+    fleet : Fleet
+        Stratified.
+    batch : int
+    counts : list of dict, optional
+        Per stratum, of the batches before ``batch``: ``n`` (crossings) and ``k`` (crossings
+        meeting each reported criterion). Needed by an allocation that depends on the results
+        (``"neyman"``) after the first batch; the proportional allocation ignores it.
+
+    Returns
+    -------
+    tuple of (int, int, int, int)
+    """
+    strata = fleet.strata()
+    name = fleet.mc.allocation
+    if name == "proportional" or batch == 0:
+        return tuple((iv, ih, n, batch * n) for iv, ih, n in fleet.allocation())
+    if counts is None or len(counts) != len(strata):
+        raise ValueError(f"the {name} allocation of batch {batch} needs the counts of the "
+                         f"batches before it")
+    ns = ALLOCATIONS[name](fleet, counts)
+    return tuple((iv, ih, n, int(c["n"])) for (iv, ih, _), n, c in zip(strata, ns, counts))

@@ -43,9 +43,11 @@ def stratified_share(k, n, weights, confidence=0.95) -> dict:
     Parameters
     ----------
     k : array_like of int
-        Crossings meeting the criterion in each stratum [-].
+        Crossings meeting the criterion in each stratum [-]; or an array (strata, batches)
+        of them per batch (Notes).
     n : array_like of int
-        Crossings run in each stratum [-], > 0.
+        Crossings run in each stratum [-], > 0; or per stratum and batch (>= 0, some > 0 in
+        every stratum).
     weights : array_like of float
         Probabilities of the strata [-] (normalised to sum to 1).
     confidence : float
@@ -59,18 +61,38 @@ def stratified_share(k, n, weights, confidence=0.95) -> dict:
         ``n_eff`` [-]), ``halfwidth`` (``(high - low) / 2`` [-]) and ``variance_ratio``
         (``var`` over the plain-sampling variance ``p (1 - p) / n`` at the same ``n``, nan
         when ``p`` is 0 or 1).
+
+    Notes
+    -----
+    Counts per batch are for an allocation that changes between batches with the results of
+    the batches before (Neyman): then ``p_h`` is the mean over the stratum's batches of
+    ``k_hb / n_hb``. Each term is unbiased given the batches before it, so ``p_h`` is
+    unbiased; the pooled ``sum_b k_hb / sum_b n_hb`` is not (a batch's size depends on the
+    earlier outcomes; its bias is of order ``1 / n_h``). The variance of ``p_h`` is then
+    ``p_h (1 - p_h) sum_b (1 / n_hb) / B_h^2`` (``B_h`` batches): the formulas above with the
+    effective ``n_h = B_h^2 / sum_b (1 / n_hb)``. With equal ``n_hb`` both forms agree.
     """
     k = np.asarray(k, dtype=float)
     n = np.asarray(n, dtype=float)
     W = np.asarray(weights, dtype=float)
-    if np.any(n <= 0) or np.any(k < 0) or np.any(k > n) or np.any(W < 0) or W.sum() <= 0:
+    if k.shape != n.shape or k.ndim not in (1, 2):
+        raise ValueError("k and n must have one shape: (strata,) or (strata, batches)")
+    if np.any(k < 0) or np.any(k > n) or np.any(W < 0) or W.sum() <= 0 or \
+            np.any(n.sum(axis=-1) <= 0) or (k.ndim == 1 and np.any(n <= 0)):
         raise ValueError("need 0 <= k <= n, n > 0 and weights >= 0 in every stratum")
     W = W / W.sum()
-    ph = k / n
+    n_tot = float(n.sum())
+    if k.ndim == 2:                          # per batch: the mean of the batch estimates
+        run = n > 0
+        safe = np.where(run, n, 1.0)
+        n_b = run.sum(axis=1)
+        ph = np.where(run, k / safe, 0.0).sum(axis=1) / n_b
+        n = n_b ** 2 / np.where(run, 1.0 / safe, 0.0).sum(axis=1)      # effective n_h
+    else:
+        ph = k / n
     p = float(np.sum(W * ph))
     p = min(max(p, 0.0), 1.0)
     var = float(np.sum(W ** 2 * ph * (1.0 - ph) / n))                          # Cochran 5.3
-    n_tot = float(n.sum())
     if var > 0:
         n_eff = p * (1.0 - p) / var
     else:
@@ -107,15 +129,33 @@ def _scenarios(per):
     return list(dict.fromkeys(zip(per["roughness"], per["obstacle"])))
 
 
+def _stratum_kn(sub, crit, batches):
+    """``(k, n)`` of one stratum's crossings ``sub``: totals, or with ``batches`` (a list of
+    batch numbers; an allocation that changes between batches) arrays over them."""
+    if batches is None:
+        return int(sub[crit].sum()), len(sub)
+    g = sub.groupby("batch")[crit]
+    return (g.sum().reindex(batches, fill_value=0).to_numpy(),
+            g.size().reindex(batches, fill_value=0).to_numpy())
+
+
+def _batches(per, fleet):
+    """The batch numbers of ``per`` when the fleet's allocation changes between batches
+    (the estimator then works per batch, :func:`stratified_share`), else None."""
+    if fleet.mc.stratified and fleet.mc.allocation != "proportional":
+        return sorted(set(per["batch"].tolist()))
+    return None
+
+
 def _estimate(per, fleet, crit, classes, confidence):
     """Share of ``crit`` among the crossings of ``classes`` (indices), by the fleet's design."""
     names = [fleet.classes[i].name for i in classes]
     sub = per[per["vehicle"].isin(names)]
     if not fleet.mc.stratified:
         return plain_share(int(sub[crit].sum()), len(sub), confidence)
+    batches = _batches(sub, fleet)
     k, n, w = [], [], []
-    g = sub.groupby(["vehicle", "speed_band"])[crit]
-    counts = g.agg(["sum", "size"])
+    groups = dict(iter(sub.groupby(["vehicle", "speed_band"])))
     for iv in classes:
         c = fleet.classes[iv]
         e = fleet.band_edges(iv)
@@ -123,9 +163,9 @@ def _estimate(per, fleet, crit, classes, confidence):
             wt = c.share * (e[ih + 1] - e[ih])
             if wt <= 0:
                 continue
-            if (c.name, ih) not in counts.index:
+            if (c.name, ih) not in groups:
                 raise ValueError(f"stratum ({c.name}, band {ih}) has no crossing")
-            s, m = counts.loc[(c.name, ih)]
+            s, m = _stratum_kn(groups[(c.name, ih)], crit, batches)
             k.append(s)
             n.append(m)
             w.append(wt)
@@ -216,11 +256,12 @@ def band_table(rows: pd.DataFrame, fleet, confidence=0.95) -> pd.DataFrame:
             for crit in CRITERIA:
                 if fleet.mc.stratified and W_h > 0:
                     k, n, w = [], [], []
+                    batches = _batches(sc, fleet)
                     for iv, c in enumerate(fleet.classes):
-                        s = band[band["vehicle"] == c.name][crit]
                         if w_vh[iv, ih] > 0:
-                            k.append(int(s.sum()))
-                            n.append(len(s))
+                            s, m = _stratum_kn(band[band["vehicle"] == c.name], crit, batches)
+                            k.append(s)
+                            n.append(m)
                             w.append(w_vh[iv, ih])
                     est = stratified_share(k, n, w, confidence)
                     contrib_abs = W_h * est["p"]
