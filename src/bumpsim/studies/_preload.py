@@ -8,18 +8,28 @@ restarted after it died).
 """
 from __future__ import annotations
 
-__all__ = ["warm", "register_dask_plugin", "PLUGIN_NAME"]
+__all__ = ["warm", "load_kernels", "register_dask_plugin", "PLUGIN_NAME"]
 
 #: Name of the Dask worker plugin (registering it again replaces it).
 PLUGIN_NAME = "bumpsim-warm-up"
 
 
+def load_kernels() -> None:
+    """Load the compiled kernels (numba cache) in this process: one short crossing."""
+    from ..road import roughness_profile
+    from ..road.obstacles import obstacle_preset
+    from ..vehicles import vehicle_preset
+    from .crossing import crossing_rows
+    road = roughness_profile("none", 0, 12.0, 0.05).add(obstacle_preset("paper", 5.0))
+    crossing_rows(vehicle_preset("passenger-car"), road, 10.0, dt=1e-3, obstacle_start=5.0,
+                  covered_length=1.2)
+
+
 def warm() -> bool:
-    """Load the compiled kernels (numba cache) in this process; False if that failed (the
-    first chunk then loads them, nothing else changes)."""
+    """:func:`load_kernels`; False if that failed (the first chunk then loads them, nothing
+    else changes)."""
     try:
-        from .run import _warm_worker
-        _warm_worker()
+        load_kernels()
     except Exception:  # noqa: BLE001 - a preload must never stop the forkserver
         return False
     return True

@@ -46,6 +46,7 @@ from .storage import (MANIFEST_NAME, FolderLock, Manifest, check_record, clean_t
                       durable_write, file_digest)
 from .aggregate import aggregate, aggregate_markdown
 from .crossing import crossing_rows
+from ._preload import load_kernels as _warm_worker
 from .spec import FLAT_ROUGHNESS, Study
 
 __all__ = ["Chunk", "plan_chunks", "count_chunks", "run_chunk", "run_study", "read_rows",
@@ -529,16 +530,6 @@ class _Signals:
 
 
 # ----------------------------------------------------------------------------- executors
-def _warm_worker():
-    """Load the compiled kernel (numba cache) once per worker."""
-    from ..road import roughness_profile
-    from ..vehicles import vehicle_preset
-    from ..road.obstacles import obstacle_preset
-    road = roughness_profile("none", 0, 12.0, 0.05).add(obstacle_preset("paper", 5.0))
-    crossing_rows(vehicle_preset("passenger-car"), road, 10.0, dt=1e-3, obstacle_start=5.0,
-                  covered_length=1.2)
-
-
 def _die_with(main_pid):
     """Make this worker process exit when the study's main process ``main_pid`` dies.
 
