@@ -75,6 +75,13 @@ def _check(name, value, unit, *, positive=True):
     return v
 
 
+def _choice(name, value, choices):
+    """Refuse ``value`` unless it is one of ``choices`` (InputError naming them)."""
+    if value not in choices:
+        raise InputError(f"{name} must be one of {', '.join(choices)}, got {value!r}")
+    return value
+
+
 def critical_speed(vehicle, obstacle="paper", *, criterion="field3", probability=0.05,
                    roughness="very-good-principal", realisations=20, seed=1,
                    min_speed_kmh=10.0, max_speed_kmh=120.0, tolerance_kmh=0.5,
@@ -131,11 +138,8 @@ def critical_speed(vehicle, obstacle="paper", *, criterion="field3", probability
     -------
     CriticalSpeed
     """
-    if criterion not in CRITERION_NAMES:
-        raise InputError(f"criterion must be one of {', '.join(CRITERION_NAMES)}, "
-                         f"got {criterion!r}")
-    if axle not in _AXLES:
-        raise InputError(f"axle must be one of {', '.join(_AXLES)}, got {axle!r}")
+    _choice("criterion", criterion, CRITERION_NAMES)
+    _choice("axle", axle, _AXLES)
     probability = _check("probability", probability, "-")
     if probability > 1:
         raise InputError(f"probability must be <= 1 [-], got {probability!r}")

@@ -32,7 +32,7 @@ import pandas as pd
 
 from ..errors import InputError
 from .adaptive import TrafficChunk, batch_chunks, scenarios
-from .critical import _check, scan_bisect
+from .critical import _check, _choice, scan_bisect
 from .traffic import max_batches
 from .traffic_aggregate import ALL_TRAFFIC, CRITERIA, traffic_table
 
@@ -137,13 +137,9 @@ def fleet_speed_limit(study, *, target=0.01, criterion="field3", posted_kmh=None
         raise InputError(f"the critical speed limit needs one roughness level and one obstacle "
                          f"in the study, it has {len(study.roughness)} x "
                          f"{len(study.obstacles)}")
-    if criterion not in CRITERIA:
-        raise InputError(f"criterion must be one of {', '.join(CRITERIA)}, got {criterion!r}")
-    if model not in SPEED_MODELS:
-        raise InputError(f"speed model must be one of {', '.join(SPEED_MODELS)}, "
-                         f"got {model!r}")
-    if decision not in DECISIONS:
-        raise InputError(f"decision must be one of {', '.join(DECISIONS)}, got {decision!r}")
+    _choice("criterion", criterion, CRITERIA)
+    _choice("speed model", model, SPEED_MODELS)
+    _choice("decision", decision, DECISIONS)
     target = _check("target", target, "-")
     if target >= 1:
         raise InputError(f"target must be < 1 [-], got {target!r}")
