@@ -94,10 +94,10 @@ def run_once(study, **kw):
 def describe(label, run, cpu_main, base, n):
     rate, steady = run.crossings_per_second, run.steady_crossings_per_second
     busy = run.busy_seconds / (n * run.compute_seconds)
+    cpu_task = 1e3 * run.cpu_seconds / run.n_run_crossings
     print(f"  {label:30s} {rate:7.1f} crossings/s with start-up ({run.compute_seconds:5.1f} s, "
           f"start-up {run.startup_seconds:4.2f} s), steady {steady or float('nan'):7.1f}; "
-          f"{run.n_tasks} tasks; CPU per crossing {1e3 * run.cpu_seconds / run.n_run_crossings:5.2f}"
-          f" ms in tasks, {1e3 * cpu_main / run.n_run_crossings:5.2f} ms here; busy "
+          f"{run.n_tasks} tasks; CPU per crossing {cpu_task:5.2f} ms in tasks, {1e3 * cpu_main / run.n_run_crossings:5.2f} ms here; busy "
           f"{busy:4.2f}; load {os.getloadavg()[0]:.1f}")
 
 

@@ -2,9 +2,9 @@
 
 The forkserver of the local process pool preloads :mod:`._forkserver_warm`, whose import calls
 :func:`warm`: the server loads the kernels from the numba cache once and every worker forked
-from it has them, so a worker's start-up is a fork. On Dask, :func:`register_dask_plugin` registers a worker plugin
-that does the same on every worker of the cluster, also on one started later (a worker
-restarted after it died).
+from it has them, so a worker's start-up is a fork. On Dask, :func:`register_dask_plugin`
+registers a worker plugin that does the same on every worker of the cluster, also on one
+started later (a worker restarted after it died).
 """
 from __future__ import annotations
 

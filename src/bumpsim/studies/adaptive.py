@@ -28,8 +28,8 @@ from .crossing import crossing_rows
 from .spec import Study
 from .traffic import (MAX_SCENARIO_CROSSINGS, batch_draws, batch_plan, batch_size,
                       max_batches)
-from .traffic_aggregate import (CRITERIA, band_table, crossing_flags, strata_table, traffic_markdown,
-                                traffic_table, write_csv_with_units)
+from .traffic_aggregate import (CRITERIA, band_table, crossing_flags, strata_table,
+                                traffic_markdown, traffic_table, write_csv_with_units)
 
 __all__ = ["TrafficChunk", "plan_fleet_chunks", "run_fleet_study", "fleet_status",
            "write_fleet_outputs", "FLEET_ROW_KEYS", "scenarios"]
