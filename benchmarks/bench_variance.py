@@ -2,8 +2,8 @@
 ``target_halfwidth`` with simple random sampling, stratified sampling with proportional
 allocation and stratified sampling with Neyman allocation, over several seeds.
 
-    python benchmarks/bench_variance.py [--seeds 3] [--target 0.01] [--height 0.05]
-                                        [--workers 1] [--batch 250]
+    python benchmarks/bench_variance.py [--seeds 3] [--first-seed 1] [--target 0.01]
+                                        [--height 0.025] [--workers 1] [--batch 100]
 
 The study: the passenger cars of ``examples/studies/district_fleet.toml`` (the measured speed
 histogram of a 30 km/h district street, bands 0-50, 50-85, 85-95, 95-100 %) over a severe hump
@@ -53,8 +53,9 @@ def study(scheme, seed, target, height, batch):
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seeds", type=int, default=3)
+    p.add_argument("--first-seed", type=int, default=1)
     p.add_argument("--target", type=float, default=0.01)
-    p.add_argument("--height", type=float, default=0.05, help="hump height [m]")
+    p.add_argument("--height", type=float, default=0.025, help="hump height [m]")
     p.add_argument("--batch", type=int, default=100, help="crossings per batch")
     p.add_argument("--workers", type=int, default=1)
     args = p.parse_args(argv)
@@ -62,7 +63,7 @@ def main(argv=None):
     import pandas as pd
     from bumpsim.studies import run_study
     used = {s: [] for s in SCHEMES}
-    for seed in range(1, args.seeds + 1):
+    for seed in range(args.first_seed, args.first_seed + args.seeds):
         for scheme in SCHEMES:
             s = study(scheme, seed, args.target, args.height, args.batch)
             out = tempfile.mkdtemp(prefix="bumpsim-variance-")
