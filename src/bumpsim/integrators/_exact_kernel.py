@@ -25,6 +25,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .newmark import LIFTOFF, switch
+
 TAYLOR_ORDER = 20
 """Terms of the Taylor sums [-]: with ``rho h <= 1/2`` the remainder is below 1e-25 relative."""
 N_SAMPLES = 16
@@ -49,14 +51,6 @@ RATE_HAIR = 1e-12       # [m/s] deflection (rate) past zero by this: a switch le
                         # function at round-off on the far side, which must not count again
 METRIC_MARGIN = 1e-3    # [-] of the static load: extrema and the Fst crossings of D(%)
 
-LIFTOFF = 0
-LANDING = 1
-BUMP_ON = 2
-BUMP_OFF = 3
-REBOUND_ON = 4
-REBOUND_OFF = 5
-EXTENSION = 6
-COMPRESSION = 7
 
 # status codes of _march
 DONE = 0
@@ -760,24 +754,9 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
                 have_kv = False
                 continue
             ev = best_ev
-            if ev < nt:
-                c[ev] = not c[ev]
-                armed[ev] = False
-                kind = LANDING if c[ev] else LIFTOFF
-                if kind == LIFTOFF:
-                    nlift[ev] += 1
-            elif ev < nt + 2 * ne:
-                el = (ev - nt) // 2
-                if (ev - nt) % 2 == 0:
-                    st[el] = 0 if st[el] == 1 else 1
-                    kind = BUMP_ON if st[el] == 1 else BUMP_OFF
-                else:
-                    st[el] = 0 if st[el] == -1 else -1
-                    kind = REBOUND_ON if st[el] == -1 else REBOUND_OFF
-            else:
-                el = ev - nt - 2 * ne
-                dm[el] = 1 - dm[el]
-                kind = EXTENSION if dm[el] == 1 else COMPRESSION
+            kind = switch(ev, nt, ne, c, armed, st, dm)
+            if kind == LIFTOFF:
+                nlift[ev] += 1
             dirty = True
             if rows:
                 # the row is written in the new state

@@ -217,6 +217,27 @@ def _state_index(c, st, dm, Mm, Kb, Cb, tdof, Kt, Ct, eg, ecb, ekb, ecr, ekr, ed
     return s
 
 
+@njit(**_JIT_INLINE)
+def switch(ev, nt, ne, c, armed, st, dm):
+    """Carry out the switch of event function ``ev`` (tyre ``ev < nt``; then the bump, rebound
+    and damper events of each element) on the state ``c, armed, st, dm``; returns its kind
+    (:data:`LIFTOFF`, :data:`LANDING` or one of :data:`STOP_KINDS`)."""
+    if ev < nt:
+        c[ev] = not c[ev]
+        armed[ev] = False
+        return LANDING if c[ev] else LIFTOFF
+    if ev < nt + 2 * ne:
+        el = (ev - nt) // 2
+        if (ev - nt) % 2 == 0:
+            st[el] = 0 if st[el] == 1 else 1
+            return BUMP_ON if st[el] == 1 else BUMP_OFF
+        st[el] = 0 if st[el] == -1 else -1
+        return REBOUND_ON if st[el] == -1 else REBOUND_OFF
+    el = ev - nt - 2 * ne
+    dm[el] = 1 - dm[el]
+    return EXTENSION if dm[el] == 1 else COMPRESSION
+
+
 # ----------------------------------------------------------------------------- the step
 @njit(**_JIT_INLINE)
 def _load(s, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F, n):
@@ -673,22 +694,7 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                         u[i] = ut[i]
                         v[i] = vt[i]
                 # switch, then the acceleration from equilibrium in the new state
-                if ev < nt:
-                    c[ev] = not c[ev]
-                    armed[ev] = False
-                    kind = LANDING if c[ev] else LIFTOFF
-                elif ev < nt + 2 * ne:
-                    el = (ev - nt) // 2
-                    if (ev - nt) % 2 == 0:
-                        st[el] = 0 if st[el] == 1 else 1
-                        kind = BUMP_ON if st[el] == 1 else BUMP_OFF
-                    else:
-                        st[el] = 0 if st[el] == -1 else -1
-                        kind = REBOUND_ON if st[el] == -1 else REBOUND_OFF
-                else:
-                    el = ev - nt - 2 * ne
-                    dm[el] = 1 - dm[el]
-                    kind = EXTENSION if dm[el] == 1 else COMPRESSION
+                kind = switch(ev, nt, ne, c, armed, st, dm)
                 sidx = _state_index(c, st, dm, Mm, Kb, Cb, tdof, Kt, Ct, eg, ecb, ekb, ecr,
                                     ekr, edc, dt, beta, gamma, keys, Kc, Cc, Sinv, Fk, meta, W, col)
                 _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Za, Sa, vel, acc, b, F1, n)
