@@ -25,7 +25,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .newmark import LIFTOFF, switch
+from .newmark import LIFTOFF, state_key, switch
 
 TAYLOR_ORDER = 20
 """Terms of the Taylor sums [-]: with ``rho h <= 1/2`` the remainder is below 1e-25 relative."""
@@ -70,19 +70,6 @@ GL8_W = 0.5 * _GL8_W
 
 
 # ----------------------------------------------------------------------------- switch states
-@njit(**_JIT)
-def state_key(c, armed, st, dm, nt, ne):
-    """Integer key of a switch state (contact bits, stop states, damper states)."""
-    key = 0
-    for i in range(nt):
-        if c[i]:
-            key |= 1 << i
-    for j in range(ne):
-        key |= (st[j] if st[j] >= 0 else 2) << (nt + 2 * j)
-        key |= dm[j] << (nt + 2 * ne + j)
-    return key
-
-
 @njit(**_JIT)
 def build_state(slot, c, st, dm, Minv, Kb, Cb, tdof, Kt, Ct, Fst, eg, ecb, ekb, ecr, ekr, edc,
                 Abar, Ks, Cs, f, n):
@@ -487,7 +474,7 @@ def find_slot(slot, c, st, dm, keys, meta, have, Minv, Kb, Cb, tdof, Kt, Ct, Fst
     ``meta = [slots in use, next slot to evict]``; ``slot`` is the current guess."""
     nt = tdof.shape[0]
     ne = eg.shape[0]
-    key = state_key(c, c, st, dm, nt, ne)
+    key = state_key(c, st, dm, nt, ne)
     if keys[slot] == key:
         return slot
     for s_ in range(meta[0]):

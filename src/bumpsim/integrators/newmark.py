@@ -146,7 +146,9 @@ def _kin(t, const, x0, V, kt, kx, kv, kk, ka, p):
 
 # ----------------------------------------------------------------------------- switch states
 @njit(**_JIT)
-def _state_key(c, st, dm, nt, ne):
+def state_key(c, st, dm, nt, ne):
+    """Integer key of a switch state: a contact bit per tyre, then two bits of stop state and
+    one bit of damper side per element."""
     key = 0
     for i in range(nt):
         if c[i]:
@@ -166,7 +168,7 @@ def _state_index(c, st, dm, Mm, Kb, Cb, tdof, Kt, Ct, eg, ecb, ekb, ecr, ekr, ed
     n = Mm.shape[0]
     nt = tdof.shape[0]
     ne = eg.shape[0]
-    key = _state_key(c, st, dm, nt, ne)
+    key = state_key(c, st, dm, nt, ne)
     used = meta[0]
     for s in range(used):
         if keys[s] == key:
