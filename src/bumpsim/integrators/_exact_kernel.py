@@ -25,7 +25,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .newmark import LIFTOFF, state_key, switch
+from .newmark import LIFTOFF, illinois_step, state_key, switch
 
 TAYLOR_ORDER = 20
 """Terms of the Taylor sums [-]: with ``rho h <= 1/2`` the remainder is below 1e-25 relative."""
@@ -350,18 +350,8 @@ def first_post(pc, sigma, strict, level, a, b):
                 if not (lo < c < hi):
                     c = 0.5 * (lo + hi)
                 gc = sigma * (peval(pc, c) - level)
-                if (gc > 0.0) if strict else (gc >= 0.0):
-                    hi = c
-                    ghi = gc
-                    if side == 1:
-                        glo *= 0.5
-                    side = 1
-                else:
-                    lo = c
-                    glo = gc
-                    if side == -1:
-                        ghi *= 0.5
-                    side = -1
+                lo, hi, glo, ghi, side = illinois_step(
+                    (gc > 0.0) if strict else (gc >= 0.0), c, gc, lo, hi, glo, ghi, side)
             return hi
         lo = s
         glo = gs
@@ -392,18 +382,8 @@ def roots_in(pc, level, a, b, out):
                 gc = peval(pc, c) - level
                 if gc == 0.0 or hh - l <= 1e-15:
                     break
-                if (gc > 0.0) == (gh > 0.0):
-                    hh = c
-                    gh = gc
-                    if side == -1:
-                        gl *= 0.5
-                    side = -1
-                else:
-                    l = c
-                    gl = gc
-                    if side == 1:
-                        gh *= 0.5
-                    side = 1
+                l, hh, gl, gh, side = illinois_step((gc > 0.0) == (gh > 0.0), c, gc, l, hh, gl,
+                                                    gh, side)
             if nr < out.shape[0]:
                 out[nr] = c
                 nr += 1

@@ -240,6 +240,21 @@ def switch(ev, nt, ne, c, armed, st, dm):
     return EXTENSION if dm[el] == 1 else COMPRESSION
 
 
+@njit(**_JIT_INLINE)
+def illinois_step(upper, x, gx, lo, hi, glo, ghi, side):
+    """One bracket update of the Illinois variant of regula falsi: the trial ``x`` [s] with the
+    value ``gx`` replaces the upper end (``upper``) or the lower one, and the value kept at the
+    other end is halved when the same end was replaced twice in a row (``side``: -1 upper, +1
+    lower, 0 at the start). Returns ``(lo, hi, glo, ghi, side)``."""
+    if upper:
+        if side == -1:
+            glo *= 0.5
+        return lo, x, glo, gx, -1
+    if side == 1:
+        ghi *= 0.5
+    return x, hi, gx, ghi, 1
+
+
 # ----------------------------------------------------------------------------- the step
 @njit(**_JIT_INLINE)
 def _load(s, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F, n):
@@ -489,18 +504,8 @@ def _locate(u, v, a, t0, h, nt, ne, c, armed, st, dm, trig, gend, const, x0, V, 
                                   Fst, eg, ecb, ecr)
                 if abs(gc) <= tl or hb - ha <= 1e-13:
                     break
-                if (gc > 0.0) == (gb > 0.0):
-                    hb = hc
-                    gb = gc
-                    if side == -1:
-                        ga *= 0.5
-                    side = -1
-                else:
-                    ha = hc
-                    ga = gc
-                    if side == 1:
-                        gb *= 0.5
-                    side = 1
+                ha, hb, ga, gb, side = illinois_step((gc > 0.0) == (gb > 0.0), hc, gc, ha, hb,
+                                                     ga, gb, side)
         if hc < best_h or best < 0:
             best_h = hc
             best = ev
