@@ -512,6 +512,18 @@ def _locate(u, v, a, t0, h, nt, ne, c, armed, st, dm, trig, gend, const, x0, V, 
     return best_h, best
 
 
+@njit(**_JIT_INLINE)
+def _next_kink(tk, nk, tkhi, split):
+    """Earliest kink instant still ahead [s] over all kink lists (inf when none is left or the
+    steps are not split at the samples)."""
+    t = math.inf
+    if split:
+        for i in range(nk.shape[0]):
+            if nk[i] < tkhi[i] and tk[nk[i]] < t:
+                t = tk[nk[i]]
+    return t
+
+
 @njit(**_JIT)
 def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
             tk, tklo, tkhi, eg, ecb, ekb, ecr, ekr, edc, b,
@@ -601,18 +613,18 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
         kp = ks[0]
         sidx = ks[1]
     n_grid = t_grid.shape[0]
-    for step in range(1, n_grid):
-        t0 = t_grid[step - 1]
-        t_final = t_grid[step]
-        eps_t = 1e-12 * max(1.0, t_final)
-        # fast path: a full step with no kink inside and no switch (most steps)
-        clear = abs(t_final - t0 - dt) <= 1e-9 * dt
-        if clear and split:
-            for i in range(nt + 1):
-                if nk[i] < tkhi[i] and tk[nk[i]] <= t_final + eps_t:
-                    clear = False
-                    break
-        if clear:
+    t_next = _next_kink(tk, nk, tkhi, split)
+    step = 1
+    while step < n_grid:
+        # fast path: full steps with no kink inside and no switch (most steps), in a loop of
+        # their own (few live values) until a step is not one of them
+        while step < n_grid:
+            t0 = t_grid[step - 1]
+            t_final = t_grid[step]
+            if not abs(t_final - t0 - dt) <= 1e-9 * dt:
+                break
+            if t_next <= t_final + 1e-12 * max(1.0, t_final):
+                break
             xf, vel, acc = _kin(t_final, const, x0, V, kt, kx, kv, kk, ka, kp)
             for i in range(nt):
                 # with steps split at the samples, the piece under a tyre is the one before
@@ -629,19 +641,24 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
             _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n)
             _step(u, v, a, dt, F1, Mm, mdiag, Kc, Cc, Sinv, sidx, True, beta, gamma,
                   un, vn, an, rw, tw, dw, W, n)
-            if not _triggers(nt, ne, c, armed, st, dm, un, vn, Z, S, vel, tdof, Kt, Ct, Fst,
-                             eg, ecb, ekb, ecr, ekr, edc, trig, gend):
-                for i in range(n):
-                    u[i] = un[i]
-                    v[i] = vn[i]
-                    a[i] = an[i]
-                for i in range(nt):
-                    if not c[i] and not armed[i]:
-                        armed[i] = Fst[i] / Kt[i] + Z[i] - u[tdof[i]] <= 0.0
-                _row(m, t_final, u, v, a, Z, S, vel, c, st, False, tdof, Kt, Ct, Fst,
-                     T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, n)
-                m += 1
-                continue
+            if _triggers(nt, ne, c, armed, st, dm, un, vn, Z, S, vel, tdof, Kt, Ct, Fst,
+                         eg, ecb, ekb, ecr, ekr, edc, trig, gend):
+                break               # a switch inside: the general path takes the step
+            for i in range(n):
+                u[i] = un[i]
+                v[i] = vn[i]
+                a[i] = an[i]
+            for i in range(nt):
+                if not c[i] and not armed[i]:
+                    armed[i] = Fst[i] / Kt[i] + Z[i] - u[tdof[i]] <= 0.0
+            _row(m, t_final, u, v, a, Z, S, vel, c, st, False, tdof, Kt, Ct, Fst,
+                 T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, n)
+            m += 1
+            step += 1
+        if step >= n_grid:
+            break
+        t0 = t_grid[step - 1]
+        t_final = t_grid[step]
         # general path: sub-steps at kinks and located switches
         while True:
             t_target = t_final
@@ -755,6 +772,8 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
         _row(m, t_final, u, v, a, Z, S, vel, c, st, False, tdof, Kt, Ct, Fst,
              T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, n)
         m += 1
+        step += 1
+        t_next = _next_kink(tk, nk, tkhi, split)
     ks[0] = kp
     ks[1] = sidx
     return m, nev
