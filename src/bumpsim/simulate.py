@@ -461,7 +461,8 @@ class CrossingResult:
         x = self.x_axles[:, tyre]
         sl = node_span(x, xlim)
         dof = self.system.tyres[tyre].dof
-        return {"x": x[sl], "force": self.forces[sl, tyre], "road": self.road[sl, tyre],
+        return {"x": x[sl], "force": self.forces[sl, tyre],
+                "road": self._raw.road_rows(sl)[:, tyre],
                 "wheel": self.q[sl, dof]}
 
     def force_envelope(self, tyre, bins=None):
@@ -487,7 +488,8 @@ class CrossingResult:
 
             def gap(i0, i1, i=i, ty=ty):
                 return -metrics.tyre_compression(ty.static_load, ty.stiffness,
-                                                 self.road[i0:i1, i], self.q[i0:i1, ty.dof])
+                                                 self._raw.road_rows(slice(i0, i1))[:, i],
+                                                 self.q[i0:i1, ty.dof])
             rows += metrics.liftoff_intervals(
                 ty.name, raw.event_t[sel], raw.event_kind[sel], self.t, gap, self.t_end,
                 lambda tt, off=ty.offset: float(self.front_position(tt)) - off, frame=False)
@@ -712,8 +714,8 @@ class CrossingResult:
         # a switch instant must take the switch node (the grid node before it has the old state)
         if on_nodes:
             d = {"t": times, "q": self.q[idx], "contact": self.contact[idx],
-                 "force": self.forces[idx], "x": self.x_axles[idx], "road": self.road[idx],
-                 "stop": self._raw.stop[idx]}
+                 "force": self.forces[idx], "x": self.x_axles[idx],
+                 "road": self._raw.road_rows(idx), "stop": self._raw.stop[idx]}
         else:
             d = self.sample(times)
         cols = self._column_sources()

@@ -43,6 +43,10 @@ ROW_FIELDS = ("t", "q", "qdot", "qddot", "road", "slope", "force", "contact", "s
               "is_switch")
 """Per-row arrays of a :class:`~bumpsim.integrators.newmark.KernelOutput`."""
 
+_ROAD_FIELDS = ("road", "slope")
+"""Row fields a :class:`~bumpsim.integrators.newmark.KernelOutput` may compute when first read
+(``road_of_rows``): a selection or a join of such outputs computes them for its own rows."""
+
 _EVENTS = (("event_axle", "event_kind", "event_row"),
            ("element_index", "element_kind", "element_row"))
 
@@ -52,7 +56,10 @@ def take_rows(raw, rows) -> KernelOutput:
     """The rows ``rows`` (ascending indices or a slice) of ``raw``, with the switches of those
     rows re-indexed."""
     idx = np.arange(raw.t.size)[rows]
-    out = {f: getattr(raw, f)[idx] for f in ROW_FIELDS}
+    lazy = raw.road_pending
+    out = {f: getattr(raw, f)[idx] for f in ROW_FIELDS if not (lazy and f in _ROAD_FIELDS)}
+    if lazy:
+        out["road_of_rows"] = raw.road_of_rows
     for item, kind, row in _EVENTS:
         r = getattr(raw, row)
         pos = np.searchsorted(idx, r)
@@ -68,7 +75,11 @@ def join_rows(parts) -> KernelOutput:
     parts = [p for p in parts if p is not None and p.t.size]
     if len(parts) == 1:
         return parts[0]
-    out = {f: np.concatenate([getattr(p, f) for p in parts]) for f in ROW_FIELDS}
+    lazy = all(p.road_pending and p.road_of_rows is parts[0].road_of_rows for p in parts)
+    out = {f: np.concatenate([getattr(p, f) for p in parts]) for f in ROW_FIELDS
+           if not (lazy and f in _ROAD_FIELDS)}
+    if lazy:
+        out["road_of_rows"] = parts[0].road_of_rows
     offsets = np.cumsum([0] + [p.t.size for p in parts[:-1]])
     for item, kind, row in _EVENTS:
         out[item] = np.concatenate([getattr(p, item) for p in parts])

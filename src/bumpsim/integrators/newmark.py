@@ -351,16 +351,15 @@ def _equilibrium_acc(u, v, F, Mm, mdiag, Kc, Cc, s, a, r, tmp, W):
 
 @njit(**_JIT_INLINE)
 def _row(m, t, u, v, a, Z, S, vel, c, st, switch, tdof, Kt, Ct, Fst,
-         T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, n):
-    """Write output row ``m``: state, road under each tyre, contact force (SPEC 4), flags."""
+         T, Q, QD, QDD, FC, CT, ES, SW, n):
+    """Write output row ``m``: state, contact force (SPEC 4), flags. The road under the tyres
+    is not written: :func:`_road_rows` gives it from the row's instant when asked for."""
     T[m] = t
     for i in range(n):
         Q[m, i] = u[i]
         QD[m, i] = v[i]
         QDD[m, i] = a[i]
     for i in range(tdof.shape[0]):
-        ZR[m, i] = Z[i]
-        SR[m, i] = S[i]
         j = tdof[i]
         f = Fst[i] + Kt[i] * (Z[i] - u[j]) + Ct[i] * (vel * S[i] - v[j])
         FC[m, i] = f if (c[i] and f > 0.0) else 0.0
@@ -530,7 +529,7 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
             const, x0, V, kt, kx, kv, kk, ka,
             t_grid, first, dt, beta, gamma, keys, Kc, Cc, Sinv, Fk, meta,
             fw, W, rw2, iw, bw, st, dm, gend,
-            T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, ev_item, ev_kind, ev_row, tol, split, tag):
+            T, Q, QD, QDD, FC, CT, ES, SW, ev_item, ev_kind, ev_row, tol, split, tag):
     """The crossing loop over the steps of ``t_grid``. Writes one row per grid instant and per
     switch, in time order; returns ``(rows, switches)``, or switches beyond the capacity of
     ``ev_row`` when it was too small (the caller restores the workspace and retries with more
@@ -602,7 +601,7 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
         _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n)
         _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W)
         _row(0, t_grid[0], u, v, a, Z, S, vel, c, st, False, tdof, Kt, Ct, Fst,
-             T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, n)
+             T, Q, QD, QDD, FC, CT, ES, SW, n)
         m = 1
         for i in range(nt + 1):
             j = tklo[i]
@@ -652,7 +651,7 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                 if not c[i] and not armed[i]:
                     armed[i] = Fst[i] / Kt[i] + Z[i] - u[tdof[i]] <= 0.0
             _row(m, t_final, u, v, a, Z, S, vel, c, st, False, tdof, Kt, Ct, Fst,
-                 T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, n)
+                 T, Q, QD, QDD, FC, CT, ES, SW, n)
             m += 1
             step += 1
         if step >= n_grid:
@@ -726,7 +725,7 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                 if nev >= cap:
                     return m, nev + 1          # out of room: the caller retries
                 _row(m, te, u, v, a, Za, Sa, vel, c, st, True, tdof, Kt, Ct, Fst,
-                     T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, n)
+                     T, Q, QD, QDD, FC, CT, ES, SW, n)
                 ev_item[nev] = ev
                 ev_kind[nev] = kind
                 ev_row[nev] = m
@@ -770,13 +769,71 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
             if t0 >= t_final:
                 break
         _row(m, t_final, u, v, a, Z, S, vel, c, st, False, tdof, Kt, Ct, Fst,
-             T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, n)
+             T, Q, QD, QDD, FC, CT, ES, SW, n)
         m += 1
         step += 1
         t_next = _next_kink(tk, nk, tkhi, split)
     ks[0] = kp
     ks[1] = sidx
     return m, nev
+
+
+@njit(**_JIT)
+def _road_rows(T, SW, const, x0, V, kt, kx, kv, kk, ka, rx, rz, rs, rlo, rhi, toff, tk, tklo,
+               split, kidx, ZR, SR):
+    """Road elevation [m] and slope [-] under every tyre at the rows of instants ``T`` [s]
+    (``SW``: switch rows), as the kernel had them when it wrote those rows.
+
+    The elevation is the road at the tyre's position; the slope that of the piece under the
+    tyre, except on a grid row that falls on a road sample (within the kernel's 1e-12 s), where
+    the kernel has just stepped onto the piece ahead: its slope. ``kidx`` is scratch (one
+    piece index per tyre); rows in time order are found without a search.
+    """
+    nt = toff.shape[0]
+    kp = 0
+    for i in range(nt):
+        kidx[i] = 0
+    for m in range(T.shape[0]):
+        t = T[m]
+        eps_t = 1e-12 * max(1.0, t)
+        if not const:
+            while kp + 1 < kt.shape[0] and kt[kp + 1] <= t + eps_t:
+                kp += 1
+            while kp > 0 and kt[kp] > t + eps_t:
+                kp -= 1
+        xf, vel, acc = _kin(t, const, x0, V, kt, kx, kv, kk, ka, kp)
+        for i in range(nt):
+            z, sl, k = _road(rx, rz, rs, rlo[i], rhi[i], xf - toff[i], kidx[i])
+            kidx[i] = k
+            if split and t > 0.0 and not SW[m]:
+                npts = rhi[i] - rlo[i]
+                for j in range(k, min(k + 2, npts)):
+                    if abs(tk[tklo[i] + j] - t) <= eps_t:
+                        sl = rs[rlo[i] + j] if j < npts - 1 else 0.0
+            ZR[m, i] = z
+            SR[m, i] = sl
+
+
+class RoadOfRows:
+    """The road under the tyres of one run at any of its rows (:func:`_road_rows`): the kernel
+    does not write it (a third of the bytes of a half car's row)."""
+
+    def __init__(self, model, split):
+        self._args = model
+        self._split = split
+        self.n_tyres = model[13].shape[0]
+
+    def __call__(self, t, is_switch):
+        """``(road [m], slope [-])`` at the rows of instants ``t`` [s], shape
+        ``(len(t), n_tyres)``; ``is_switch`` marks the switch rows."""
+        t = np.ascontiguousarray(t, dtype=float)
+        sw = np.ascontiguousarray(is_switch, dtype=np.bool_)
+        Z = np.empty((t.size, self.n_tyres))
+        S = np.empty((t.size, self.n_tyres))
+        (const, x0, V, kt, kx, kv, kk, ka, rx, rz, rs, rlo, rhi, toff, tk, tklo) = self._args
+        _road_rows(t, sw, const, x0, V, kt, kx, kv, kk, ka, rx, rz, rs, rlo, rhi, toff, tk,
+                   tklo, self._split, np.zeros(self.n_tyres, dtype=np.int64), Z, S)
+        return Z, S
 
 
 class KernelOutput:
@@ -791,7 +848,8 @@ class KernelOutput:
         at a switch the acceleration after it.
     road, slope : ndarray, shape (m, n_tyres)
         Road elevation [m] and slope [-] under each tyre (the slope of the piece ahead at a
-        sample point).
+        sample point). Given, or computed when first read by ``road_of_rows`` (a
+        :class:`RoadOfRows`), from the rows' instants.
     force : ndarray, shape (m, n_tyres)
         Contact forces [N] (SPEC 4), zero airborne.
     contact : ndarray of int8, shape (m, n_tyres)
@@ -805,11 +863,12 @@ class KernelOutput:
         Element switches: element index, kind (:data:`STOP_KINDS`) and row.
     """
 
-    __slots__ = ("t", "q", "qdot", "qddot", "road", "slope", "force", "contact", "stop",
+    __slots__ = ("t", "q", "qdot", "qddot", "_road", "_slope", "force", "contact", "stop",
                  "is_switch", "event_axle", "event_kind", "event_row", "element_index",
-                 "element_kind", "element_row")
+                 "element_kind", "element_row", "road_of_rows")
 
     def __init__(self, **kw):
+        self._road = self._slope = self.road_of_rows = None
         self.stop = None
         self.element_index = np.zeros(0, dtype=np.int64)
         self.element_kind = np.zeros(0, dtype=np.int8)
@@ -818,6 +877,41 @@ class KernelOutput:
             setattr(self, k, val)
         if self.stop is None:
             self.stop = np.zeros((self.t.size, 0), dtype=np.int8)
+
+    @property
+    def road_pending(self) -> bool:
+        """Whether the road under the tyres is still to be computed (``road_of_rows``)."""
+        return self._road is None and self.road_of_rows is not None
+
+    def _fill_road(self):
+        self._road, self._slope = self.road_of_rows(self.t, self.is_switch)
+
+    @property
+    def road(self):
+        if self.road_pending:
+            self._fill_road()
+        return self._road
+
+    @road.setter
+    def road(self, value):
+        self._road = value
+
+    @property
+    def slope(self):
+        if self._slope is None and self.road_of_rows is not None:
+            self._fill_road()
+        return self._slope
+
+    @slope.setter
+    def slope(self, value):
+        self._slope = value
+
+    def road_rows(self, rows):
+        """Road elevation [m] under each tyre at the rows ``rows`` (indices or a slice), shape
+        ``(k, n_tyres)``, computed for those rows only while the whole is not."""
+        if not self.road_pending:
+            return self._road[rows]
+        return self.road_of_rows(self.t[rows], self.is_switch[rows])[0]
 
     @property
     def event_t(self):
@@ -881,12 +975,11 @@ def _output_arrays(rows, n, nt, ne):
 
     One large allocation instead of ten: numpy backs it with transparent huge pages, so
     first writing it costs a few page faults instead of one per 4 kB page (about half the
-    time of a 200 m crossing went into those faults). ``(T, Q, QD, QDD, ZR, SR, FC, CT, ES,
-    SW)``, each C-contiguous.
+    time of a 200 m crossing went into those faults). ``(T, Q, QD, QDD, FC, CT, ES, SW)``,
+    each C-contiguous.
     """
     layout = ((None, np.float64), (n, np.float64), (n, np.float64), (n, np.float64),
-              (nt, np.float64), (nt, np.float64), (nt, np.float64), (nt, np.int8),
-              (ne, np.int8), (None, np.bool_))
+              (nt, np.float64), (nt, np.int8), (ne, np.int8), (None, np.bool_))
     sizes = [rows * (1 if w is None else w) * np.dtype(d).itemsize for w, d in layout]
     block = np.empty(sum(sizes), dtype=np.uint8)
     out = []
@@ -968,6 +1061,9 @@ class NewmarkRun:
                        sys_.damping, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi, tk, tklo,
                        tkhi, eg, ecb, ekb, ecr, ekr, edc, b, const, x0, V, kt, kx, kv, kk, ka)
         self._numerics = (float(dt), float(beta), float(gamma))
+        self.road_of_rows = RoadOfRows((const, x0, V, kt, kx, kv, kk, ka, rx, rz, rs, rlo, rhi,
+                                        toff, tk, tklo), bool(split_at_samples))
+        """The road under the tyres at any rows of the run (:class:`RoadOfRows`)."""
         self._tol = tol
         self._split = bool(split_at_samples)
         self.n_dof, self.n_tyres, self.n_elements = n, nt, ne
@@ -1025,14 +1121,15 @@ class NewmarkRun:
             cap *= 4
         self._first = False
         self.t = float(t_grid[-1])
-        T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW = out
+        T, Q, QD, QDD, FC, CT, ES, SW = out
         ev_item, ev_kind, ev_row = ev_item[:nev], ev_kind[:nev], ev_row[:nev]
         is_tyre = ev_item < nt
         is_el = ~is_tyre
         el_index = np.where(ev_item[is_el] < nt + 2 * ne, (ev_item[is_el] - nt) // 2,
                             ev_item[is_el] - nt - 2 * ne)
-        return KernelOutput(t=T[:m], q=Q[:m], qdot=QD[:m], qddot=QDD[:m], road=ZR[:m],
-                            slope=SR[:m], force=FC[:m], contact=CT[:m], stop=ES[:m],
+        return KernelOutput(t=T[:m], q=Q[:m], qdot=QD[:m], qddot=QDD[:m],
+                            road_of_rows=self.road_of_rows, force=FC[:m], contact=CT[:m],
+                            stop=ES[:m],
                             is_switch=SW[:m], event_axle=ev_item[is_tyre].astype(np.int8),
                             event_kind=ev_kind[is_tyre], event_row=ev_row[is_tyre],
                             element_index=el_index.astype(np.int64),
