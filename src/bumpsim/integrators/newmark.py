@@ -257,11 +257,11 @@ def illinois_step(upper, x, gx, lo, hi, glo, ghi, side):
 
 # ----------------------------------------------------------------------------- the step
 @njit(**_JIT_INLINE)
-def _load(s, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F, n):
+def _load(s, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F, n, nt):
     """Load vector ``F(t, c)`` [N, N m]: constant part of the state, tyres, load transfer."""
     for i in range(n):
         F[i] = Fk[s, i] + b[i] * acc
-    for i in range(tdof.shape[0]):
+    for i in range(nt):
         if c[i]:
             F[tdof[i]] += Kt[i] * Z[i] + Ct[i] * vel * S[i]
         else:
@@ -496,7 +496,7 @@ def _locate(u, v, a, t0, h, nt, ne, c, armed, st, dm, trig, gend, const, x0, V, 
                     hc = 0.5 * (ha + hb)
                 vel, acc = _roads_at(t0 + hc, const, x0, V, kt, kx, kv, kk, ka, kp, rx, rz, rs,
                                      rlo, rhi, toff, kidx, Z, S)
-                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n)
+                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n, nt)
                 _step(u, v, a, hc, F1, Mm, mdiag, Kc, Cc, Sinv, sidx, False, beta, gamma,
                       ut, vt, at, rw, tw, dw, W, n)
                 gc = _event_value(ev, nt, ne, c, st, dm, ut, vt, Z, S, vel, tdof, Kt, Ct,
@@ -529,7 +529,7 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
             const, x0, V, kt, kx, kv, kk, ka,
             t_grid, first, dt, beta, gamma, keys, Kc, Cc, Sinv, Fk, meta,
             fw, W, rw2, iw, bw, st, dm, gend,
-            T, Q, QD, QDD, FC, CT, ES, SW, ev_item, ev_kind, ev_row, tol, split, tag):
+            T, Q, QD, QDD, FC, CT, ES, SW, ev_item, ev_kind, ev_row, tol, split, tag, ttag):
     """The crossing loop over the steps of ``t_grid``. Writes one row per grid instant and per
     switch, in time order; returns ``(rows, switches)``, or switches beyond the capacity of
     ``ev_row`` when it was too small (the caller restores the workspace and retries with more
@@ -548,9 +548,10 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
 
     ``tag`` is a tuple of ``n`` zeros: its length is part of its type, so the kernel is
     compiled (and cached) once per number of coordinates with ``n`` a constant, and the small
-    loops of the inlined step are unrolled as in a kernel written for that vehicle."""
+    loops of the inlined step are unrolled as in a kernel written for that vehicle; ``ttag``,
+    ``n_tyres`` zeros, does the same for the tyres."""
     n = len(tag)
-    nt = tdof.shape[0]
+    nt = len(ttag)
     ne = eg.shape[0]
     nevf = nt + 3 * ne
     cap = ev_row.shape[0]
@@ -598,7 +599,7 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                             dt, beta, gamma, keys, Kc, Cc, Sinv, Fk, meta, W, col)
         vel, acc = _roads_at(t_grid[0], const, x0, V, kt, kx, kv, kk, ka, kp, rx, rz, rs, rlo,
                              rhi, toff, kidx, Z, S)
-        _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n)
+        _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n, nt)
         _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W)
         _row(0, t_grid[0], u, v, a, Z, S, vel, c, st, False, tdof, Kt, Ct, Fst,
              T, Q, QD, QDD, FC, CT, ES, SW, n)
@@ -613,6 +614,7 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
         sidx = ks[1]
     n_grid = t_grid.shape[0]
     t_next = _next_kink(tk, nk, tkhi, split)
+    swapped = False
     step = 1
     while step < n_grid:
         # fast path: full steps with no kink inside and no switch (most steps), in a loop of
@@ -628,30 +630,57 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
             for i in range(nt):
                 # with steps split at the samples, the piece under a tyre is the one before
                 # its next sample: no search (the road ends fall back to the general rule)
+                # (``kidx``, a search hint only, is left as it was)
                 j = nk[i]
                 if split and tklo[i] < j < tkhi[i]:
                     r = rlo[i] + (j - tklo[i]) - 1
                     S[i] = rs[r]
                     Z[i] = rz[r] + rs[r] * (xf - toff[i] - rx[r])
-                    kidx[i] = j - tklo[i] - 1
                 else:
                     Z[i], S[i], kidx[i] = _road(rx, rz, rs, rlo[i], rhi[i], xf - toff[i],
                                                 kidx[i])
-            _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n)
+            _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n, nt)
             _step(u, v, a, dt, F1, Mm, mdiag, Kc, Cc, Sinv, sidx, True, beta, gamma,
                   un, vn, an, rw, tw, dw, W, n)
-            if _triggers(nt, ne, c, armed, st, dm, un, vn, Z, S, vel, tdof, Kt, Ct, Fst,
-                         eg, ecb, ekb, ecr, ekr, edc, trig, gend):
-                break               # a switch inside: the general path takes the step
-            for i in range(n):
-                u[i] = un[i]
-                v[i] = vn[i]
-                a[i] = an[i]
+            # the tyres' event values (as _triggers): contact force, or compression airborne
+            hit = False
             for i in range(nt):
-                if not c[i] and not armed[i]:
-                    armed[i] = Fst[i] / Kt[i] + Z[i] - u[tdof[i]] <= 0.0
-            _row(m, t_final, u, v, a, Z, S, vel, c, st, False, tdof, Kt, Ct, Fst,
-                 T, Q, QD, QDD, FC, CT, ES, SW, n)
+                j = tdof[i]
+                if c[i]:
+                    g = Fst[i] + Kt[i] * (Z[i] - un[j]) + Ct[i] * (vel * S[i] - vn[j])
+                    gend[i] = g
+                    hit = hit or g <= 0.0
+                else:
+                    g = Fst[i] / Kt[i] + Z[i] - un[j]
+                    hit = hit or (g > 0.0 and (armed[i] or Kt[i] * g
+                                               + Ct[i] * (vel * S[i] - vn[j]) > 0.0))
+            if hit or (ne > 0 and _triggers(nt, ne, c, armed, st, dm, un, vn, Z, S, vel, tdof,
+                                            Kt, Ct, Fst, eg, ecb, ekb, ecr, ekr, edc, trig,
+                                            gend)):
+                break               # a switch inside: the general path takes the step
+            # the step's end state becomes the state: the buffers trade places
+            u, un = un, u
+            v, vn = vn, v
+            a, an = an, a
+            swapped = not swapped
+            T[m] = t_final
+            for i in range(n):
+                Q[m, i] = u[i]
+                QD[m, i] = v[i]
+                QDD[m, i] = a[i]
+            for i in range(nt):
+                if c[i]:
+                    # the contact force is the tyre's event value (_triggers)
+                    FC[m, i] = gend[i] if gend[i] > 0.0 else 0.0
+                    CT[m, i] = 1
+                else:
+                    FC[m, i] = 0.0
+                    CT[m, i] = 0
+                    if not armed[i]:
+                        armed[i] = Fst[i] / Kt[i] + Z[i] - u[tdof[i]] <= 0.0
+            for e in range(ES.shape[1]):
+                ES[m, e] = st[e]
+            SW[m] = 0
             m += 1
             step += 1
         if step >= n_grid:
@@ -692,7 +721,7 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                         r = rlo[i] + (j - tklo[i])
                         S[i] = rs[r - 1] if j > tklo[i] else 0.0
                         Z[i] = rz[r]
-                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n)
+                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n, nt)
                 _step(u, v, a, h, F1, Mm, mdiag, Kc, Cc, Sinv, sidx, full, beta, gamma,
                       un, vn, an, rw, tw, dw, W, n)
                 anyt = _triggers(nt, ne, c, armed, st, dm, un, vn, Z, S, vel, tdof, Kt, Ct,
@@ -710,7 +739,7 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                 vel, acc = _roads_at(te, const, x0, V, kt, kx, kv, kk, ka, kp, rx, rz, rs, rlo,
                                      rhi, toff, kidx, Za, Sa)
                 if hc > 0.0:
-                    _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Za, Sa, vel, acc, b, F1, n)
+                    _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Za, Sa, vel, acc, b, F1, n, nt)
                     _step(u, v, a, hc, F1, Mm, mdiag, Kc, Cc, Sinv, sidx, False, beta,
                           gamma, ut, vt, at, rw, tw, dw, W, n)
                     for i in range(n):
@@ -720,7 +749,7 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                 kind = switch(ev, nt, ne, c, armed, st, dm)
                 sidx = _state_index(c, st, dm, Mm, Kb, Cb, tdof, Kt, Ct, eg, ecb, ekb, ecr,
                                     ekr, edc, dt, beta, gamma, keys, Kc, Cc, Sinv, Fk, meta, W, col)
-                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Za, Sa, vel, acc, b, F1, n)
+                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Za, Sa, vel, acc, b, F1, n, nt)
                 _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W)
                 if nev >= cap:
                     return m, nev + 1          # out of room: the caller retries
@@ -758,7 +787,7 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                         j = nk[i] - tklo[i]
                         r = rlo[i] + j - 1
                         S[i] = rs[r] if j - 1 < rhi[i] - rlo[i] - 1 else 0.0
-                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n)
+                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n, nt)
                 _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W)
             # re-contact is armed once the airborne tyre is clear of the road (delta <= 0)
             for i in range(nt):
@@ -773,6 +802,12 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
         m += 1
         step += 1
         t_next = _next_kink(tk, nk, tkhi, split)
+    if swapped:
+        # the state is carried to the next call in fw[0:3]
+        for i in range(n):
+            un[i] = u[i]
+            vn[i] = v[i]
+            an[i] = a[i]
     ks[0] = kp
     ks[1] = sidx
     return m, nev
@@ -1113,7 +1148,8 @@ class NewmarkRun:
             ev_kind = np.empty(cap, dtype=np.int8)
             ev_row = np.empty(cap, dtype=np.int64)
             m, nev = _kernel(*self._model, t_grid, self._first, dt, beta, gamma, *self._work,
-                             *out, ev_item, ev_kind, ev_row, self._tol, self._split, (0,) * n)
+                             *out, ev_item, ev_kind, ev_row, self._tol, self._split, (0,) * n,
+                             (0,) * nt)
             if nev <= cap:
                 break
             for w, s in zip(self._work, saved):     # out of room: from the call's start again
