@@ -336,8 +336,17 @@ class CrossingResult:
         self.q = raw.q
         self.qdot = raw.qdot
         self.qddot = raw.qddot
-        self.contact = raw.contact.view(bool)
-        self.is_switch = raw.is_switch
+
+    @property
+    def contact(self) -> np.ndarray:
+        """Contact state of each tyre, bool, shape (n, n_tyres) (after a switch at a switch
+        instant)."""
+        return self._raw.contact.view(bool)
+
+    @property
+    def is_switch(self) -> np.ndarray:
+        """Whether each instant is a switch, bool, shape (n,)."""
+        return self._raw.is_switch
 
     # ------------------------------------------------------------------ the tyres
     @property

@@ -458,8 +458,6 @@ class StreamedCrossing(CrossingResult):
         self._raw = self._events
         self.t, self.q, self.qdot, self.qddot = (self._raw.t, self._raw.q, self._raw.qdot,
                                                  self._raw.qddot)
-        self.contact = self._raw.contact.view(bool)
-        self.is_switch = self._raw.is_switch
         self._extrema = {ty.name: {"min": float(fmin[i]), "max": float(fmax[i])}
                          for i, ty in enumerate(tyres)}
         self._road_load = {ty.name: loads[i].result() for i, ty in enumerate(tyres)}

@@ -350,10 +350,10 @@ def _equilibrium_acc(u, v, F, Mm, mdiag, Kc, Cc, s, a, r, tmp, W):
 
 
 @njit(**_JIT_INLINE)
-def _row(m, t, u, v, a, Z, S, vel, c, st, switch, tdof, Kt, Ct, Fst,
-         T, Q, QD, QDD, FC, CT, ES, SW, n):
-    """Write output row ``m``: state, contact force (SPEC 4), flags. The road under the tyres
-    is not written: :func:`_road_rows` gives it from the row's instant when asked for."""
+def _row(m, t, u, v, a, Z, S, vel, c, st, tdof, Kt, Ct, Fst, T, Q, QD, QDD, FC, ES, n):
+    """Write output row ``m``: state, contact force (SPEC 4), stop states. What the rows'
+    instants and the switches give is not written (:class:`KernelOutput` computes it when
+    asked): the road under the tyres, the contact flags, the switch flags."""
     T[m] = t
     for i in range(n):
         Q[m, i] = u[i]
@@ -363,10 +363,8 @@ def _row(m, t, u, v, a, Z, S, vel, c, st, switch, tdof, Kt, Ct, Fst,
         j = tdof[i]
         f = Fst[i] + Kt[i] * (Z[i] - u[j]) + Ct[i] * (vel * S[i] - v[j])
         FC[m, i] = f if (c[i] and f > 0.0) else 0.0
-        CT[m, i] = 1 if c[i] else 0
     for e in range(ES.shape[1]):
         ES[m, e] = st[e]
-    SW[m] = 1 if switch else 0
 
 
 @njit(**_JIT_INLINE)
@@ -529,7 +527,7 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
             const, x0, V, kt, kx, kv, kk, ka,
             t_grid, first, dt, beta, gamma, keys, Kc, Cc, Sinv, Fk, meta,
             fw, W, rw2, iw, bw, st, dm, gend,
-            T, Q, QD, QDD, FC, CT, ES, SW, ev_item, ev_kind, ev_row, tol, split, tag, ttag):
+            T, Q, QD, QDD, FC, ES, ev_item, ev_kind, ev_row, tol, split, tag, ttag):
     """The crossing loop over the steps of ``t_grid``. Writes one row per grid instant and per
     switch, in time order; returns ``(rows, switches)``, or switches beyond the capacity of
     ``ev_row`` when it was too small (the caller restores the workspace and retries with more
@@ -601,8 +599,8 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                              rhi, toff, kidx, Z, S)
         _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n, nt)
         _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W)
-        _row(0, t_grid[0], u, v, a, Z, S, vel, c, st, False, tdof, Kt, Ct, Fst,
-             T, Q, QD, QDD, FC, CT, ES, SW, n)
+        _row(0, t_grid[0], u, v, a, Z, S, vel, c, st, tdof, Kt, Ct, Fst, T, Q,
+             QD, QDD, FC, ES, n)
         m = 1
         for i in range(nt + 1):
             j = tklo[i]
@@ -672,15 +670,12 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                 if c[i]:
                     # the contact force is the tyre's event value (_triggers)
                     FC[m, i] = gend[i] if gend[i] > 0.0 else 0.0
-                    CT[m, i] = 1
                 else:
                     FC[m, i] = 0.0
-                    CT[m, i] = 0
                     if not armed[i]:
                         armed[i] = Fst[i] / Kt[i] + Z[i] - u[tdof[i]] <= 0.0
             for e in range(ES.shape[1]):
                 ES[m, e] = st[e]
-            SW[m] = 0
             m += 1
             step += 1
         if step >= n_grid:
@@ -753,8 +748,8 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                 _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W)
                 if nev >= cap:
                     return m, nev + 1          # out of room: the caller retries
-                _row(m, te, u, v, a, Za, Sa, vel, c, st, True, tdof, Kt, Ct, Fst,
-                     T, Q, QD, QDD, FC, CT, ES, SW, n)
+                _row(m, te, u, v, a, Za, Sa, vel, c, st, tdof, Kt, Ct, Fst, T, Q,
+             QD, QDD, FC, ES, n)
                 ev_item[nev] = ev
                 ev_kind[nev] = kind
                 ev_row[nev] = m
@@ -797,8 +792,8 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                     armed[i] = Fst[i] / Kt[i] + Zq - u[tdof[i]] <= 0.0
             if t0 >= t_final:
                 break
-        _row(m, t_final, u, v, a, Z, S, vel, c, st, False, tdof, Kt, Ct, Fst,
-             T, Q, QD, QDD, FC, CT, ES, SW, n)
+        _row(m, t_final, u, v, a, Z, S, vel, c, st, tdof, Kt, Ct, Fst, T, Q,
+             QD, QDD, FC, ES, n)
         m += 1
         step += 1
         t_next = _next_kink(tk, nk, tkhi, split)
@@ -871,6 +866,22 @@ class RoadOfRows:
         return Z, S
 
 
+def _contact_rows(m, c0, event_row, event_axle):
+    """Contact flags of ``m`` rows (int8, shape (m, n_tyres)) from the flags ``c0`` before the
+    first row and the tyre switches (rows ascending): each switch toggles its tyre from its
+    row on."""
+    out = np.empty((m, len(c0)), dtype=np.int8)
+    for i, state in enumerate(c0):
+        rows = event_row[event_axle == i]
+        start = 0
+        for r in rows:
+            out[start:r, i] = state
+            state = 1 - state
+            start = r
+        out[start:, i] = state
+    return out
+
+
 class KernelOutput:
     """Full-resolution output of :func:`integrate`: one row per grid instant and per switch.
 
@@ -888,22 +899,25 @@ class KernelOutput:
     force : ndarray, shape (m, n_tyres)
         Contact forces [N] (SPEC 4), zero airborne.
     contact : ndarray of int8, shape (m, n_tyres)
-        1 in contact (after the switch at a switch row).
+        1 in contact (after the switch at a switch row). Given, or computed when first read
+        from ``contact0`` (the flags before the first row's switches) and the tyre switches.
     stop : ndarray of int8, shape (m, n_elements)
         Stop state of each element: 0 free, +1 on the bump stop, -1 on the rebound stop.
     is_switch : ndarray of bool, shape (m,)
+        Given, or computed when first read from the switch rows.
     event_axle, event_kind, event_row : ndarray, shape (k,)
         Tyre switches: tyre index, kind (0 lift-off, 1 re-contact) and row.
     element_index, element_kind, element_row : ndarray
         Element switches: element index, kind (:data:`STOP_KINDS`) and row.
     """
 
-    __slots__ = ("t", "q", "qdot", "qddot", "_road", "_slope", "force", "contact", "stop",
-                 "is_switch", "event_axle", "event_kind", "event_row", "element_index",
-                 "element_kind", "element_row", "road_of_rows")
+    __slots__ = ("t", "q", "qdot", "qddot", "_road", "_slope", "force", "_contact", "stop",
+                 "_is_switch", "event_axle", "event_kind", "event_row", "element_index",
+                 "element_kind", "element_row", "road_of_rows", "contact0")
 
     def __init__(self, **kw):
         self._road = self._slope = self.road_of_rows = None
+        self._contact = self._is_switch = self.contact0 = None
         self.stop = None
         self.element_index = np.zeros(0, dtype=np.int64)
         self.element_kind = np.zeros(0, dtype=np.int8)
@@ -940,6 +954,30 @@ class KernelOutput:
     @slope.setter
     def slope(self, value):
         self._slope = value
+
+    @property
+    def contact(self):
+        if self._contact is None:
+            self._contact = _contact_rows(self.t.size, self.contact0, self.event_row,
+                                          self.event_axle)
+        return self._contact
+
+    @contact.setter
+    def contact(self, value):
+        self._contact = value
+
+    @property
+    def is_switch(self):
+        if self._is_switch is None:
+            sw = np.zeros(self.t.size, dtype=np.bool_)
+            sw[self.event_row] = True
+            sw[self.element_row] = True
+            self._is_switch = sw
+        return self._is_switch
+
+    @is_switch.setter
+    def is_switch(self, value):
+        self._is_switch = value
 
     def road_rows(self, rows):
         """Road elevation [m] under each tyre at the rows ``rows`` (indices or a slice), shape
@@ -1010,11 +1048,11 @@ def _output_arrays(rows, n, nt, ne):
 
     One large allocation instead of ten: numpy backs it with transparent huge pages, so
     first writing it costs a few page faults instead of one per 4 kB page (about half the
-    time of a 200 m crossing went into those faults). ``(T, Q, QD, QDD, FC, CT, ES, SW)``,
-    each C-contiguous.
+    time of a 200 m crossing went into those faults). ``(T, Q, QD, QDD, FC, ES)``, each
+    C-contiguous.
     """
     layout = ((None, np.float64), (n, np.float64), (n, np.float64), (n, np.float64),
-              (nt, np.float64), (nt, np.int8), (ne, np.int8), (None, np.bool_))
+              (nt, np.float64), (ne, np.int8))
     sizes = [rows * (1 if w is None else w) * np.dtype(d).itemsize for w, d in layout]
     block = np.empty(sum(sizes), dtype=np.uint8)
     out = []
@@ -1140,6 +1178,8 @@ class NewmarkRun:
         n, nt, ne = self.n_dof, self.n_tyres, self.n_elements
         dt, beta, gamma = self._numerics
         saved = [w.copy() for w in self._work]
+        # contact flags at the call's start (every tyre in contact at t = 0)
+        c0 = np.ones(nt, dtype=np.int8) if self._first else saved[10][0, :nt].astype(np.int8)
         cap = int(event_capacity)
         while True:
             rows = t_grid.shape[0] + cap
@@ -1157,16 +1197,15 @@ class NewmarkRun:
             cap *= 4
         self._first = False
         self.t = float(t_grid[-1])
-        T, Q, QD, QDD, FC, CT, ES, SW = out
+        T, Q, QD, QDD, FC, ES = out
         ev_item, ev_kind, ev_row = ev_item[:nev], ev_kind[:nev], ev_row[:nev]
         is_tyre = ev_item < nt
         is_el = ~is_tyre
         el_index = np.where(ev_item[is_el] < nt + 2 * ne, (ev_item[is_el] - nt) // 2,
                             ev_item[is_el] - nt - 2 * ne)
         return KernelOutput(t=T[:m], q=Q[:m], qdot=QD[:m], qddot=QDD[:m],
-                            road_of_rows=self.road_of_rows, force=FC[:m], contact=CT[:m],
-                            stop=ES[:m],
-                            is_switch=SW[:m], event_axle=ev_item[is_tyre].astype(np.int8),
+                            road_of_rows=self.road_of_rows, force=FC[:m], stop=ES[:m],
+                            contact0=c0, event_axle=ev_item[is_tyre].astype(np.int8),
                             event_kind=ev_kind[is_tyre], event_row=ev_row[is_tyre],
                             element_index=el_index.astype(np.int64),
                             element_kind=ev_kind[is_el], element_row=ev_row[is_el])
