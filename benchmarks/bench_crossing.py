@@ -37,7 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bumpsim  # noqa: E402
 import _baseline_newmark  # noqa: E402
 from _bare_newmark import bare_crossing  # noqa: E402
-from bumpsim._checks import time_grid  # noqa: E402
+from bumpsim._checks import RegularGrid  # noqa: E402
 from bumpsim.integrators.newmark import integrate  # noqa: E402
 from bumpsim.simulate import CrossingResult, static_equilibrium  # noqa: E402
 from bumpsim.road import default_road  # noqa: E402
@@ -57,7 +57,7 @@ def kernel_only(vehicle, road, speed, dt=1e-4):
     """The Newmark kernel alone on the crossing's grid (what simulate() cannot avoid)."""
     sys_ = vehicle.system()
     x0 = road.start + sys_.wheelbase
-    grid = time_grid((road.end - x0) / speed, dt)
+    grid = RegularGrid((road.end - x0) / speed, dt)
     q0 = static_equilibrium(sys_, (road, road), x0)
     return integrate(sys_, [(road.x, road.z)] * 2, speed, grid, x0, q0, dt=dt)
 

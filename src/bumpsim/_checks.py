@@ -52,10 +52,47 @@ def time_grid(t_end, dt) -> np.ndarray:
     """Grid instants ``0, dt, 2 dt, ...`` [s] up to ``t_end``, plus ``t_end`` itself when the
     run does not end on a multiple of ``dt`` (a last, shorter step)."""
     n_full = int(math.floor(t_end / dt * (1 + 1e-12)))
-    t = np.arange(n_full + 1) * dt
+    t = np.arange(n_full + 1, dtype=float)
+    t *= dt
     if t_end - t[-1] > 1e-9 * dt:
         t = np.append(t, t_end)
     return t
+
+
+class RegularGrid:
+    """The instants of :func:`time_grid` ``(t_end, dt)`` [s] without the array: the Newmark
+    kernel computes them as it goes (``k dt``, then ``t_end``); anything else sees the array
+    (``np.asarray(grid)``).
+
+    Attributes
+    ----------
+    t_end, dt : float
+        [s].
+    n_full : int
+        Whole steps of ``dt`` [-].
+    size : int
+        Number of instants [-].
+    last : float
+        Last instant [s].
+    """
+
+    def __init__(self, t_end, dt):
+        self.t_end = float(t_end)
+        self.dt = float(dt)
+        self.n_full = int(math.floor(self.t_end / self.dt * (1 + 1e-12)))
+        self.extra = self.t_end - self.n_full * self.dt > 1e-9 * self.dt
+        self.size = self.n_full + 1 + int(self.extra)
+        self.last = self.t_end if self.extra else self.n_full * self.dt
+
+    def __len__(self):
+        return self.size
+
+    def __array__(self, dtype=None, copy=None):
+        t = time_grid(self.t_end, self.dt)
+        return t if dtype is None else t.astype(dtype, copy=False)
+
+    def __getitem__(self, key):
+        return np.asarray(self)[key]
 
 
 def run_parameters(speed, dt, beta, gamma) -> tuple[float, float, float, float]:

@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 
 from . import metrics
-from ._checks import positive, run_parameters, time_grid
+from ._checks import RegularGrid, positive, run_parameters
 from ._traces import ENVELOPE_BINS, envelope, node_span
 from .errors import InputError
 from .integrators import get_integrator
@@ -126,7 +126,7 @@ def simulate(vehicle: Vehicle, profile: Profile, speed: float, *, dt: float = 1e
                       gamma=gamma, x_start=x_start, x_end=x_end, method=method,
                       contact=contact, tyre=tyre, lateral_offset=lateral_offset)
     raw = get_integrator(method)(run.system, [(r.x, r.z) for r in run.roads], run.kin,
-                                 time_grid(run.t_end, run.dt), run.x_start, run.q0, dt=run.dt,
+                                 RegularGrid(run.t_end, run.dt), run.x_start, run.q0, dt=run.dt,
                                  beta=run.beta, gamma=run.gamma)
     return CrossingResult(vehicle, run.profile, run.speed, run.dt, run.output_dt, run.beta,
                           run.gamma, run.x_start, run.t_end, raw, **run.result_options())

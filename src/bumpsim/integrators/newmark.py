@@ -47,6 +47,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .._checks import RegularGrid
+
 __all__ = ["integrate", "NewmarkRun", "KernelOutput", "LIFTOFF", "LANDING", "STOP_KINDS"]
 
 LIFTOFF = 0
@@ -510,6 +512,20 @@ def _locate(u, v, a, t0, h, nt, ne, c, armed, st, dm, trig, gend, const, x0, V, 
 
 
 @njit(**_JIT_INLINE)
+def _grid_at(t_grid, grid, k, dt):
+    """Grid instant ``k`` [s] of the call: ``t_grid[k]``, or, when ``t_grid`` is empty, of the
+    regular grid ``grid = (first index, last index of a whole step, last instant, size)``:
+    ``(first + k) dt`` (as :func:`bumpsim._checks.time_grid` computes it), then the last
+    instant."""
+    if t_grid.shape[0] > 0:
+        return t_grid[k]
+    j = grid[0] + k
+    if j <= grid[1]:
+        return j * dt
+    return grid[2]
+
+
+@njit(**_JIT_INLINE)
 def _next_kink(tk, nk, tkhi, split):
     """Earliest kink instant still ahead [s] over all kink lists (inf when none is left or the
     steps are not split at the samples)."""
@@ -525,7 +541,7 @@ def _next_kink(tk, nk, tkhi, split):
 def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
             tk, tklo, tkhi, eg, ecb, ekb, ecr, ekr, edc, b,
             const, x0, V, kt, kx, kv, kk, ka,
-            t_grid, first, dt, beta, gamma, keys, Kc, Cc, Sinv, Fk, meta,
+            t_grid, grid, first, dt, beta, gamma, keys, Kc, Cc, Sinv, Fk, meta,
             fw, W, rw2, iw, bw, st, dm, gend,
             T, Q, QD, QDD, FC, ES, ev_item, ev_kind, ev_row, tol, split, tag, ttag):
     """The crossing loop over the steps of ``t_grid``. Writes one row per grid instant and per
@@ -595,22 +611,23 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
         kp = ks[0]
         sidx = _state_index(c, st, dm, Mm, Kb, Cb, tdof, Kt, Ct, eg, ecb, ekb, ecr, ekr, edc,
                             dt, beta, gamma, keys, Kc, Cc, Sinv, Fk, meta, W, col)
-        vel, acc = _roads_at(t_grid[0], const, x0, V, kt, kx, kv, kk, ka, kp, rx, rz, rs, rlo,
+        t_first = _grid_at(t_grid, grid, 0, dt)
+        vel, acc = _roads_at(t_first, const, x0, V, kt, kx, kv, kk, ka, kp, rx, rz, rs, rlo,
                              rhi, toff, kidx, Z, S)
         _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n, nt)
         _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W)
-        _row(0, t_grid[0], u, v, a, Z, S, vel, c, st, tdof, Kt, Ct, Fst, T, Q,
+        _row(0, t_first, u, v, a, Z, S, vel, c, st, tdof, Kt, Ct, Fst, T, Q,
              QD, QDD, FC, ES, n)
         m = 1
         for i in range(nt + 1):
             j = tklo[i]
-            while j < tkhi[i] and tk[j] <= t_grid[0]:
+            while j < tkhi[i] and tk[j] <= t_first:
                 j += 1
             nk[i] = j
     else:
         kp = ks[0]
         sidx = ks[1]
-    n_grid = t_grid.shape[0]
+    n_grid = t_grid.shape[0] if t_grid.shape[0] > 0 else grid[3]
     t_next = _next_kink(tk, nk, tkhi, split)
     swapped = False
     step = 1
@@ -618,8 +635,8 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
         # fast path: full steps with no kink inside and no switch (most steps), in a loop of
         # their own (few live values) until a step is not one of them
         while step < n_grid:
-            t0 = t_grid[step - 1]
-            t_final = t_grid[step]
+            t0 = _grid_at(t_grid, grid, step - 1, dt)
+            t_final = _grid_at(t_grid, grid, step, dt)
             if not abs(t_final - t0 - dt) <= 1e-9 * dt:
                 break
             if t_next <= t_final + 1e-12 * max(1.0, t_final):
@@ -680,8 +697,8 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
             step += 1
         if step >= n_grid:
             break
-        t0 = t_grid[step - 1]
-        t_final = t_grid[step]
+        t0 = _grid_at(t_grid, grid, step - 1, dt)
+        t_final = _grid_at(t_grid, grid, step, dt)
         # general path: sub-steps at kinks and located switches
         while True:
             t_target = t_final
@@ -1043,6 +1060,9 @@ def kinematics_arrays(speed, x_start):
     return False, float(speed.speed_at(x_start)), t, x, v, k, a, p0
 
 
+_NO_GRID = np.zeros(0)
+
+
 def _output_arrays(rows, n, nt, ne):
     """The output rows of one :meth:`NewmarkRun.advance` call, carved from one block.
 
@@ -1166,15 +1186,28 @@ class NewmarkRun:
     def advance(self, t_grid, event_capacity=256) -> KernelOutput:
         """Integrate over the grid instants ``t_grid`` [s] and return their rows.
 
+        ``t_grid`` is an array, or a :class:`bumpsim._checks.RegularGrid` (the whole run in
+        one call, its instants computed in the kernel).
+
         On the first call ``t_grid[0]`` is the start (t = 0, written as the first row); on the
         next ones it must be the instant the previous call ended on (not written again).
         Steps are of ``dt`` except possibly the last. ``event_capacity`` is the initial room
         for switch instants, grown automatically if exceeded.
         """
-        t_grid = np.ascontiguousarray(t_grid, dtype=float)
-        if not self._first and t_grid[0] != self.t:
-            raise ValueError(f"the run is at t = {self.t!r} s, the grid starts at "
-                             f"{t_grid[0]!r} s")
+        if isinstance(t_grid, RegularGrid):
+            # the instants computed in the kernel: no array of them
+            if not self._first:
+                raise ValueError("a RegularGrid is integrated in one call, from t = 0")
+            grid = (0, t_grid.n_full, t_grid.last, t_grid.size)
+            n_rows, t_last = t_grid.size, t_grid.last
+            t_grid = _NO_GRID
+        else:
+            t_grid = np.ascontiguousarray(t_grid, dtype=float)
+            if not self._first and t_grid[0] != self.t:
+                raise ValueError(f"the run is at t = {self.t!r} s, the grid starts at "
+                                 f"{t_grid[0]!r} s")
+            grid = (0, -1, 0.0, t_grid.shape[0])
+            n_rows, t_last = t_grid.shape[0], float(t_grid[-1])
         n, nt, ne = self.n_dof, self.n_tyres, self.n_elements
         dt, beta, gamma = self._numerics
         saved = [w.copy() for w in self._work]
@@ -1182,12 +1215,13 @@ class NewmarkRun:
         c0 = np.ones(nt, dtype=np.int8) if self._first else saved[10][0, :nt].astype(np.int8)
         cap = int(event_capacity)
         while True:
-            rows = t_grid.shape[0] + cap
+            rows = n_rows + cap
             out = _output_arrays(rows, n, nt, ne)
             ev_item = np.empty(cap, dtype=np.int64)
             ev_kind = np.empty(cap, dtype=np.int8)
             ev_row = np.empty(cap, dtype=np.int64)
-            m, nev = _kernel(*self._model, t_grid, self._first, dt, beta, gamma, *self._work,
+            m, nev = _kernel(*self._model, t_grid, grid, self._first, dt, beta, gamma,
+                             *self._work,
                              *out, ev_item, ev_kind, ev_row, self._tol, self._split, (0,) * n,
                              (0,) * nt)
             if nev <= cap:
@@ -1196,7 +1230,7 @@ class NewmarkRun:
                 w[...] = s
             cap *= 4
         self._first = False
-        self.t = float(t_grid[-1])
+        self.t = t_last
         T, Q, QD, QDD, FC, ES = out
         ev_item, ev_kind, ev_row = ev_item[:nev], ev_kind[:nev], ev_row[:nev]
         is_tyre = ev_item < nt
