@@ -265,6 +265,84 @@ def hermite_range(f0, d0, f1, d1, h):
     return lo, hi
 
 
+@njit(**_JIT_INLINE)
+def func_index(kind, idx, nt):
+    """Row of functional ``kind`` of tyre or element ``idx`` in ``FK`` (see :func:`build_fk`)."""
+    if kind < 2:
+        return kind * nt + idx
+    return 2 * nt + 3 * idx + (kind - 2)
+
+
+@njit(**_JIT)
+def build_fk(slot, Abar, FK, n, tdof, Kt, Ct, Fst, eg, ecb, ecr, r, r2):
+    """Taylor rows of every functional in the state of ``slot``:
+    ``FK[slot, f, k] = phi_f Abar^k / k!`` (k = 0..TAYLOR_ORDER), ``phi_f`` the row of
+    :func:`fval` (tyre forces, tyre compressions, then per element ``s - cb``, ``s + cr``,
+    ``s'``), so that a functional's Taylor coefficients on a piece are ``FK[slot, f] @ y``."""
+    m = Abar.shape[1]
+    nt = tdof.shape[0]
+    ne = eg.shape[0]
+    for f in range(2 * nt + 3 * ne):
+        for j in range(m):
+            r[j] = 0.0
+        if f < nt:
+            d = tdof[f]
+            r[m - 1] = Fst[f]
+            r[2 * n + f] = 1.0
+            r[d] = -Kt[f]
+            r[n + d] = -Ct[f]
+        elif f < 2 * nt:
+            t = f - nt
+            d = tdof[t]
+            r[m - 1] = Fst[t] / Kt[t]
+            r[2 * n + t] = 1.0 / Kt[t]
+            r[2 * n + nt + t] = -Ct[t] / Kt[t] / Kt[t]
+            r[d] = -1.0
+        else:
+            e = (f - 2 * nt) // 3
+            kind = 2 + (f - 2 * nt) % 3
+            for i in range(n):
+                if kind == 4:
+                    r[n + i] = eg[e, i]
+                else:
+                    r[i] = eg[e, i]
+            if kind == 2:
+                r[m - 1] = -ecb[e]
+            elif kind == 3:
+                r[m - 1] = ecr[e]
+        for j in range(m):
+            FK[slot, f, 0, j] = r[j]
+        for k in range(1, TAYLOR_ORDER + 1):
+            for j in range(m):
+                acc = 0.0
+                for l in range(m):
+                    acc += r[l] * Abar[slot, l, j]
+                r2[j] = acc / k
+            for j in range(m):
+                r[j] = r2[j]
+                FK[slot, f, k, j] = r2[j]
+
+
+@njit(**_JIT_INLINE)
+def fdot(FK, slot, f, k, y):
+    """``FK[slot, f, k] @ y``: the k-th Taylor coefficient of functional ``f`` at ``y``."""
+    acc = 0.0
+    for j in range(y.shape[0]):
+        acc += FK[slot, f, k, j] * y[j]
+    return acc
+
+
+@njit(**_JIT)
+def fcoeffs(FK, slot, f, y, pc):
+    """Taylor coefficients ``pc`` of functional ``f`` on a piece that starts in state ``y``."""
+    m = y.shape[0]
+    for k in range(TAYLOR_ORDER + 1):
+        acc = 0.0
+        for j in range(m):
+            acc += FK[slot, f, k, j] * y[j]
+        pc[k] = acc
+
+
 # ----------------------------------------------------------------------------- Taylor pieces
 @njit(**_JIT)
 def krylov(Abar, slot, y, kv):
@@ -449,7 +527,7 @@ def poly_metrics(t, pc, a, b, Fst_t, seg, acc, dseg, dc, rts):
 # ----------------------------------------------------------------------------- the march
 @njit(**_JIT)
 def find_slot(slot, c, st, dm, keys, meta, have, Minv, Kb, Cb, tdof, Kt, Ct, Fst, eg, ecb, ekb,
-              ecr, ekr, edc, Abar, Ks, Cs, fsc, n):
+              ecr, ekr, edc, Abar, FK, Ks, Cs, fsc, r, r2, n):
     """Cache slot of the switch state ``(c, st, dm)``, built when met first (or evicted);
     ``meta = [slots in use, next slot to evict]``; ``slot`` is the current guess."""
     nt = tdof.shape[0]
@@ -472,15 +550,76 @@ def find_slot(slot, c, st, dm, keys, meta, have, Minv, Kb, Cb, tdof, Kt, Ct, Fst
         have[found, q_] = False
     build_state(found, c, st, dm, Minv, Kb, Cb, tdof, Kt, Ct, Fst, eg, ecb, ekb, ecr, ekr, edc,
                 Abar, Ks, Cs, fsc, n)
+    build_fk(found, Abar, FK, n, tdof, Kt, Ct, Fst, eg, ecb, ecr, r, r2)
     return found
+
+
+@njit(**_JIT)
+def flush_candidates(nc, cy, ci, cf, acc, Fst, FK, pc, dc, rts):
+    """Evaluate the extremes inside the candidate pieces ``0 .. nc-1`` that can still reach
+    past the tyre's extremes so far (bounds ``cf[q, 0]`` above, ``cf[q, 1]`` below, with
+    METRIC_MARGIN) on their force polynomials; returns 0 (the buffer is empty)."""
+    for q in range(nc):
+        t = ci[q, 0]
+        mg = METRIC_MARGIN * Fst[t]
+        if cf[q, 0] + mg > acc[t, 4] or cf[q, 1] - mg < acc[t, 5]:
+            fcoeffs(FK, ci[q, 1], t, cy[q], pc)
+            k_ = extrema_in(pc, 0.0, cf[q, 2], dc, rts)
+            for k in range(k_):
+                f = peval(pc, rts[k])
+                acc[t, 4] = max(acc[t, 4], f)
+                acc[t, 5] = min(acc[t, 5], f)
+    return 0
+
+
+@njit(**_JIT)
+def add_candidate(nc, t, slot, h, hi, lo, y, cy, ci, cf, acc, Fst, FK, pc, dc, rts):
+    """Keep a whole piece of length ``h`` [s] that starts in state ``y`` as a candidate for an
+    extreme of tyre ``t``'s force inside it (Hermite bounds ``hi``, ``lo`` [N]); a full buffer
+    is first purged of the candidates the extremes so far have overtaken, then flushed.
+    Returns the new count."""
+    cap = ci.shape[0]
+    if nc == cap:
+        w = 0
+        for q in range(nc):
+            tq = ci[q, 0]
+            mg = METRIC_MARGIN * Fst[tq]
+            if cf[q, 0] + mg > acc[tq, 4] or cf[q, 1] - mg < acc[tq, 5]:
+                if w != q:
+                    ci[w, 0] = ci[q, 0]
+                    ci[w, 1] = ci[q, 1]
+                    for k in range(3):
+                        cf[w, k] = cf[q, k]
+                    for k in range(y.shape[0]):
+                        cy[w, k] = cy[q, k]
+                w += 1
+        nc = w
+        if nc == cap:
+            nc = flush_candidates(nc, cy, ci, cf, acc, Fst, FK, pc, dc, rts)
+    ci[nc, 0] = t
+    ci[nc, 1] = slot
+    cf[nc, 0] = hi
+    cf[nc, 1] = lo
+    cf[nc, 2] = h
+    for k in range(y.shape[0]):
+        cy[nc, k] = y[k]
+    return nc + 1
+
+
+@njit(**_JIT_INLINE)
+def frange(FK, slot, f, y, y1, L):
+    """Range of the cubic Hermite interpolant of functional ``f`` on a piece of length ``L``
+    [s] from its values and rates at the start state ``y`` and the end state ``y1``."""
+    return hermite_range(fdot(FK, slot, f, 0, y), fdot(FK, slot, f, 1, y),
+                         fdot(FK, slot, f, 0, y1), fdot(FK, slot, f, 1, y1), L)
 
 
 @njit(**_JIT)
 def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
           Minv, Kb, Cb, tdof, Kt, Ct, Fst, eg, ecb, ekb, ecr, ekr, edc,
-          keys, meta, Abar, have, P, I1, GR, glx, glw,
+          keys, meta, Abar, FK, have, P, I1, GR, glx, glw,
           y, y1, yd0, yd1, yt, kv, pc, dc, rts, Ks, Cs, fsc, T, T2, r, r2,
-          c, armed, st, dm, evtrig, acc, dseg, nlift, ist,
+          c, armed, st, dm, evtrig, frng, cy, ci, cf, acc, dseg, nlift, ist,
           rows, T_, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, ev_item, ev_kind, ev_row, tag):
     """March the pieces ``j0 .. npieces-1`` of a crossing.
 
@@ -503,9 +642,10 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
     nev = ist[2]
     cap_ev = ev_row.shape[0]
     dirty = True
+    nc = 0
     if rows and mrow == 0:
         slot = find_slot(slot, c, st, dm, keys, meta, have, Minv, Kb, Cb, tdof, Kt, Ct,
-                         Fst, eg, ecb, ekb, ecr, ekr, edc, Abar, Ks, Cs, fsc, n)
+                         Fst, eg, ecb, ekb, ecr, ekr, edc, Abar, FK, Ks, Cs, fsc, r, r2, n)
         for t in range(nt):
             y[W0 + t] = Kt[t] * RZ[0, t] + Ct[t] * V * RS[0, t]
             y[W1 + t] = Kt[t] * V * RS[0, t]
@@ -522,6 +662,7 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
             y[W1 + t] = Kt[t] * V * Sl[j, t]
         y[m - 1] = 1.0
         if rows and nev + MAX_SWITCHES_PER_PIECE + 1 > cap_ev:
+            nc = flush_candidates(nc, cy, ci, cf, acc, Fst, FK, pc, dc, rts)
             ist[0] = slot
             ist[1] = mrow
             ist[2] = nev
@@ -532,8 +673,12 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
         for guard in range(MAX_SWITCHES_PER_PIECE + 1):
             # ---- the switch state's slot (looked up only after a switch)
             if dirty:
+                if meta[0] >= keys.shape[0]:
+                    # a new state may evict a slot that candidates refer to
+                    nc = flush_candidates(nc, cy, ci, cf, acc, Fst, FK, pc, dc, rts)
                 slot = find_slot(slot, c, st, dm, keys, meta, have, Minv, Kb, Cb, tdof, Kt,
-                                 Ct, Fst, eg, ecb, ekb, ecr, ekr, edc, Abar, Ks, Cs, fsc, n)
+                                 Ct, Fst, eg, ecb, ekb, ecr, ekr, edc, Abar, FK, Ks, Cs, fsc,
+                                 r, r2, n)
                 dirty = False
             whole = a == 0.0 and li >= 0
             # ---- end of the piece (or of its remainder)
@@ -557,33 +702,27 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
                 ist[4] += 1
                 have_kv = True
                 taylor_state(kv, h - a, y1)
-            deriv(Abar, slot, y, yd0, n, nt)
-            deriv(Abar, slot, y1, yd1, n, nt)
             # ---- which event functions may reach their post-switch side on [a, h]
+            L = h - a
             anysus = False
             for t in range(nt):
                 if c[t]:
-                    f0 = fval(0, t, y, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                    f1 = fval(0, t, y1, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                    d0 = fval(0, t, yd0, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                    d1 = fval(0, t, yd1, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                    lo, hi = hermite_range(f0, d0, f1, d1, h - a)
+                    f0 = fdot(FK, slot, t, 0, y)
+                    f1 = fdot(FK, slot, t, 0, y1)
+                    lo, hi = hermite_range(f0, fdot(FK, slot, t, 1, y), f1,
+                                           fdot(FK, slot, t, 1, y1), L)
+                    frng[0, t] = lo
+                    frng[1, t] = hi
+                    frng[2, t] = min(f0, f1)
+                    frng[3, t] = max(f0, f1)
                     evtrig[t] = lo <= FORCE_MARGIN * Fst[t]
                 else:
-                    f0 = fval(1, t, y, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                    f1 = fval(1, t, y1, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                    d0 = fval(1, t, yd0, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                    d1 = fval(1, t, yd1, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                    lo, hi = hermite_range(f0, d0, f1, d1, h - a)
+                    lo, hi = frange(FK, slot, nt + t, y, y1, L)
                     if armed[t]:
                         evtrig[t] = hi >= -GAP_MARGIN
                     else:
                         # arming (delta <= 0) or grazing (would-be force > 0)
-                        w0 = fval(0, t, y, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                        w1 = fval(0, t, y1, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                        e0 = fval(0, t, yd0, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                        e1 = fval(0, t, yd1, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                        lo2, hi2 = hermite_range(w0, e0, w1, e1, h - a)
+                        lo2, hi2 = frange(FK, slot, t, y, y1, L)
                         evtrig[t] = lo <= GAP_MARGIN or hi2 >= -FORCE_MARGIN * Fst[t]
                 anysus = anysus or evtrig[t]
             for e in range(ne):
@@ -597,11 +736,7 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
                         continue
                     if kind == 4 and edc[e] == 0.0:
                         continue
-                    f0 = fval(kind, e, y, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                    f1 = fval(kind, e, y1, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                    d0 = fval(kind, e, yd0, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                    d1 = fval(kind, e, yd1, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                    lo, hi = hermite_range(f0, d0, f1, d1, h - a)
+                    lo, hi = frange(FK, slot, func_index(kind, e, nt), y, y1, L)
                     mg = RATE_MARGIN if kind == 4 else STOP_MARGIN
                     if kind == 2:
                         sus = hi >= -mg if st[e] == 0 else lo <= mg
@@ -616,27 +751,23 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
             best_ev = -1
             best_arm = False
             if anysus and guard < MAX_SWITCHES_PER_PIECE:
-                if not have_kv:
-                    krylov(Abar, slot, y, kv)
-                    ist[5] += 1
-                    have_kv = True
-                L = h - a
+                ist[5] += 1
                 for ev in range(nt + 3 * ne):
                     if not evtrig[ev]:
                         continue
                     arm = False
                     if ev < nt:
                         if c[ev]:
-                            coeffs(0, ev, kv, pc, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
+                            fcoeffs(FK, slot, ev, y, pc)
                             s_ = first_post(pc, -1.0, False, 0.0, 0.0, L)
                         elif armed[ev]:
-                            coeffs(1, ev, kv, pc, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
+                            fcoeffs(FK, slot, nt + ev, y, pc)
                             s_ = first_post(pc, 1.0, True, GAP_HAIR, 0.0, L)
                         else:
-                            coeffs(1, ev, kv, pc, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
+                            fcoeffs(FK, slot, nt + ev, y, pc)
                             s_ = first_post(pc, -1.0, False, 0.0, 0.0, L)
                             arm = s_ >= 0.0
-                            coeffs(0, ev, kv, pc, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
+                            fcoeffs(FK, slot, ev, y, pc)
                             # rising through zero: above a hair of the static load, so
                             # that the round-off left by the lift-off does not count
                             s2 = first_post(pc, 1.0, True, GRAZE_LEVEL * Fst[ev], 0.0, L)
@@ -656,7 +787,7 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
                             e = k_ - 2 * ne
                             kind = 4
                             sg = -1.0 if dm[e] == 0 else 1.0
-                        coeffs(kind, e, kv, pc, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
+                        fcoeffs(FK, slot, func_index(kind, e, nt), y, pc)
                         s_ = first_post(pc, sg, True, sg * (RATE_HAIR if kind == 4 else GAP_HAIR),
                                         0.0, L)
                     if s_ >= 0.0 and (best < 0.0 or s_ < best):
@@ -675,22 +806,22 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
                     continue
                 exact_needed = not (whole and best < 0.0)
                 if not exact_needed:
-                    f0 = fval(0, t, y, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                    f1 = fval(0, t, y1, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                    d0 = fval(0, t, yd0, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                    d1 = fval(0, t, yd1, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
-                    lo, hi = hermite_range(f0, d0, f1, d1, h)
+                    lo = frng[0, t]
+                    hi = frng[1, t]
+                    # the end values are exact: the extremes reach them
+                    acc[t, 4] = max(acc[t, 4], frng[3, t])
+                    acc[t, 5] = min(acc[t, 5], frng[2, t])
                     mg = METRIC_MARGIN * Fst[t]
-                    if hi + mg > acc[t, 4] or lo - mg < acc[t, 5]:
+                    if sg_ >= 0 and lo - mg < Fst[t] < hi + mg:
                         exact_needed = True
-                    elif sg_ >= 0 and lo - mg < Fst[t] < hi + mg:
-                        exact_needed = True
+                    elif hi + mg > acc[t, 4] or lo - mg < acc[t, 5]:
+                        # the piece may hold an extreme inside: kept as a candidate, its
+                        # polynomial evaluated only if it can still matter at the end
+                        nc = add_candidate(nc, t, slot, h, hi, lo, y, cy, ci, cf, acc, Fst,
+                                           FK, pc, dc, rts)
                 if exact_needed:
-                    if not have_kv:
-                        krylov(Abar, slot, y, kv)
-                        ist[6] += 1
-                        have_kv = True
-                    coeffs(0, t, kv, pc, n, nt, tdof, Kt, Ct, Fst, eg, ecb, ecr)
+                    ist[6] += 1
+                    fcoeffs(FK, slot, t, y, pc)
                     poly_metrics(t, pc, 0.0, b - a, Fst[t], sg_, acc, dseg, dc, rts)
                 else:
                     s1 = 0.0
@@ -713,6 +844,9 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
             if best < 0.0:
                 break
             # ---- the switch at b
+            if not have_kv:
+                krylov(Abar, slot, y, kv)
+                have_kv = True
             taylor_state(kv, best, y)
             y[m - 1] = 1.0
             if best_arm:
@@ -727,8 +861,11 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
             dirty = True
             if rows:
                 # the row is written in the new state
+                if meta[0] >= keys.shape[0]:
+                    nc = flush_candidates(nc, cy, ci, cf, acc, Fst, FK, pc, dc, rts)
                 slot = find_slot(slot, c, st, dm, keys, meta, have, Minv, Kb, Cb, tdof, Kt,
-                                 Ct, Fst, eg, ecb, ekb, ecr, ekr, edc, Abar, Ks, Cs, fsc, n)
+                                 Ct, Fst, eg, ecb, ekb, ecr, ekr, edc, Abar, FK, Ks, Cs, fsc,
+                                 r, r2, n)
                 dirty = False
                 write_row(mrow, tb[j] + b, y, c, st, True, Abar, slot, yd0, n, tdof, Kt, Ct,
                           Fst, V, T_, Q, QD, QDD, ZR, SR, FC, CT, ES, SW)
@@ -749,6 +886,7 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
             write_row(mrow, tb[j + 1], y, c, st, False, Abar, slot, yd0, n, tdof, Kt, Ct, Fst,
                       V, T_, Q, QD, QDD, ZR, SR, FC, CT, ES, SW)
             mrow += 1
+    nc = flush_candidates(nc, cy, ci, cf, acc, Fst, FK, pc, dc, rts)
     ist[0] = slot
     ist[1] = mrow
     ist[2] = nev

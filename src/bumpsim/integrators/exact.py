@@ -65,6 +65,9 @@ CACHE_SLOTS = 64
 """Switch states whose propagators are kept at once, per vehicle [-]."""
 MAX_MODELS = 8
 """Vehicles whose caches are kept at once in a process [-]."""
+CANDIDATES = 64
+"""Pieces kept at once whose force may hold an extreme inside (their polynomials are evaluated
+at the end of the run if they still can matter) [-]."""
 
 
 def augmented_matrix(system, contact=None, stops=None, dampers=None) -> np.ndarray:
@@ -155,6 +158,7 @@ class ExactModel:
         self.keys = np.full(CACHE_SLOTS, -1, dtype=np.int64)
         self.meta = np.zeros(2, dtype=np.int64)
         self.Abar = np.zeros((CACHE_SLOTS, m, m))
+        self.FK = np.zeros((CACHE_SLOTS, 2 * nt + 3 * ne, _k.TAYLOR_ORDER + 1, m))
         self.lengths = {}
         self._alloc(16)
         self.rho = self._spectral_radius()
@@ -200,10 +204,10 @@ class ExactModel:
     def slot(self, c, st, dm):
         """Cache slot of a switch state (built if new)."""
         c, st, dm = self._state_arrays(c, st, dm)
-        Ks, Cs, f = self._scratch[:3]
+        Ks, Cs, f, _, _, r, r2 = self._scratch
         return _k.find_slot(0, c, st, dm, self.keys, self.meta, self.have, self.Minv, self.Kb,
-                            self.Cb, self.tdof, self.Kt, self.Ct, self.Fst, *self._elements, self.Abar,
-                            Ks, Cs, f, self.n)
+                            self.Cb, self.tdof, self.Kt, self.Ct, self.Fst, *self._elements,
+                            self.Abar, self.FK, Ks, Cs, f, r, r2, self.n)
 
     def abar(self, c, st, dm):
         """A copy of ``Abar`` of one switch state."""
@@ -248,6 +252,9 @@ class ExactModel:
         st[(self.ekr > 0) & (s0 < -self.ecr)] = -1
         dm = np.zeros(ne, dtype=np.int64)
         evtrig = np.zeros(nt + 3 * ne, dtype=np.bool_)
+        frng = np.zeros((4, nt))
+        cand = (np.zeros((CANDIDATES, m)), np.zeros((CANDIDATES, 2), dtype=np.int64),
+                np.zeros((CANDIDATES, 3)))
         acc = np.zeros((nt, 6))
         acc[:, 4] = -np.inf
         acc[:, 5] = np.inf
@@ -269,9 +276,9 @@ class ExactModel:
             status = _k.march(j, hlen.size, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
                               self.Minv, self.Kb, self.Cb, self.tdof, self.Kt, self.Ct,
                               self.Fst, *self._elements, self.keys, self.meta, self.Abar,
-                              self.have, self.P, self.I1, self.GR, _k.GL4_X, _k.GL4_W,
+                              self.FK, self.have, self.P, self.I1, self.GR, _k.GL4_X, _k.GL4_W,
                               *work, Ks, Cs, f, T, T2, r, r2,
-                              c, armed, st, dm, evtrig, acc, dseg, nlift, ist,
+                              c, armed, st, dm, evtrig, frng, *cand, acc, dseg, nlift, ist,
                               bool(rows), *out, *ev, tag)
             if status == _k.DONE:
                 break
@@ -280,7 +287,7 @@ class ExactModel:
             cap *= 4
             out = _grow(out, nrows + cap)
             ev = _grow(ev, cap)
-        self.last_counts = ist[4:7].copy()
+        self.last_counts = ist[4:8].copy()
         self.last_metrics = (acc, dseg, nlift)
         if not rows:
             return acc, dseg, nlift
