@@ -160,6 +160,7 @@ class ExactModel:
         self.Abar = np.zeros((CACHE_SLOTS, m, m))
         self.FK = np.zeros((CACHE_SLOTS, 2 * nt + 3 * ne, _k.TAYLOR_ORDER + 1, m))
         self.lengths = {}
+        self._road_pieces = OrderedDict()
         self._alloc(16)
         self.rho = self._spectral_radius()
         self.h_max = H_RHO / self.rho
@@ -386,6 +387,88 @@ def _pieces(model, roads, V, x0, t_end, t_grid=None, edges=None):
             float(V))
 
 
+ROAD_PIECES = 4
+"""Roads whose speed-independent piece structure (:func:`_road_pieces`) a model keeps [-]."""
+
+
+class _RoadPieces:
+    """The pieces of a run over a road in distance travelled by the front axle: boundaries where
+    a tyre passes a road sample or a D(%) edge, the road under each tyre at each piece start,
+    the tyres' segments, and the distinct piece lengths; independent of the speed."""
+
+    def __init__(self, model, roads, x0, x_end, edges):
+        nt = model.nt
+        toff = model.toff
+        rx, rz, rs, rlo, rhi = _pack_roads(roads)
+        dist = float(x_end) - float(x0)
+        lists = [rx[rlo[i]:rhi[i]] + (toff[i] - x0) for i in range(nt)]
+        e = np.zeros(0) if edges is None else np.ascontiguousarray(edges, dtype=float)
+        if e.size:
+            lists += [e + (toff[i] - x0) for i in range(nt)]
+        sizes = np.array([a.size for a in lists], dtype=np.int64)
+        llo = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+        room = int(sizes.sum()) + 4
+        tb = np.empty(room)
+        isg = np.empty(room, dtype=np.bool_)
+        hx = np.empty(room)
+        loc = np.empty(room, dtype=np.int64)
+        Zs = np.empty((room, nt))
+        Sl = np.empty((room, nt))
+        sid = np.empty((room, nt), dtype=np.int64)
+        qtab = np.empty(64, dtype=np.int64)
+        qcnt = np.empty(64, dtype=np.int64)
+        # "time" in the merge is the distance travelled (unit speed), no split
+        npc, nq = _k.build_pieces(np.concatenate(lists), llo, llo + sizes,
+                                  np.zeros(len(lists), dtype=np.bool_), dist, np.inf,
+                                  float(x0), 1.0, rx, rz, rs, rlo, rhi, toff,
+                                  e if e.size else np.zeros(1), tb, isg, hx, loc, Zs, Sl,
+                                  sid, qtab, qcnt)
+        self.xb = tb[:npc + 1].copy()
+        self.hx = hx[:npc].copy()
+        self.hx_max = float(self.hx.max()) if npc else 0.0
+        self.loc = loc[:npc].copy()
+        self.qx = qtab[:nq].copy()
+        self.counts = qcnt[:nq].copy()
+        self.Zs, self.Sl, self.sid = Zs[:npc].copy(), Sl[:npc].copy(), sid[:npc].copy()
+        self.grid_end = isg[1:npc + 1].copy()
+        self.RZ = np.empty((npc + 1, nt))
+        self.RS = np.empty((npc + 1, nt))
+        self.RZ[:npc] = self.Zs
+        self.RS[:npc] = self.Sl
+        for i in range(nt):
+            px, pz, ps = rx[rlo[i]:rhi[i]], rz[rlo[i]:rhi[i]], rs[rlo[i]:rhi[i] - 1]
+            self.RZ[npc, i], self.RS[npc, i] = _road_at(px, pz, ps, x0 + self.xb[-1] - toff[i])
+        self.roads = [(x, z) for x, z in roads]      # held: the key is their identity
+
+    def at_speed(self, model, V):
+        """The piece arrays of :meth:`ExactModel.march` at speed ``V`` [m/s]."""
+        # lengths in time quanta: a length's x quantum over V (H_QUANTUM in m and in s)
+        qt = np.floor(self.qx / V + 0.5).astype(np.int64)
+        local = model.length_map(qt, self.counts)
+        lidx = np.append(local, -1)[self.loc]
+        hq = self.hx / V
+        cached = lidx >= 0
+        hq[cached] = qt[self.loc[cached]] * H_QUANTUM
+        return (hq, lidx, self.Zs, self.Sl, self.sid, self.grid_end, self.xb / V, self.RZ,
+                self.RS, float(V))
+
+
+def _road_pieces(model, roads, x0, x_end, edges):
+    """The cached :class:`_RoadPieces` of ``roads`` (by identity of their arrays) on a model."""
+    e = b"" if edges is None else np.ascontiguousarray(edges, dtype=float).tobytes()
+    key = (tuple((id(x), id(z)) for x, z in roads), float(x0), float(x_end), e)
+    cache = model._road_pieces
+    rp = cache.get(key)
+    if rp is not None and all(a is x and b is z for (a, b), (x, z) in zip(rp.roads, roads)):
+        cache.move_to_end(key)
+        return rp
+    rp = _RoadPieces(model, roads, x0, x_end, edges)
+    cache[key] = rp
+    while len(cache) > ROAD_PIECES:
+        cache.popitem(last=False)
+    return rp
+
+
 def _road_at(px, pz, ps, x):
     """Elevation [m] and slope of the piece ahead [-] at ``x`` (the Newmark kernel's rule)."""
     if x < px[0] or x >= px[-1]:
@@ -539,7 +622,11 @@ def crossing_metrics(system, roads, speed, x_start, x_end, q0, *, edges=None):
     x0 = float(x_start)
     t_end = (float(x_end) - x0) / V
     e = None if edges is None else np.asarray(edges, dtype=float)
-    pieces = _pieces(model, roads, V, x0, t_end, edges=e)
+    rp = _road_pieces(model, roads, x0, float(x_end), e)
+    if rp.hx_max <= model.h_max * V:
+        pieces = rp.at_speed(model, V)
+    else:               # slow enough for pieces longer than h_max: split them in time
+        pieces = _pieces(model, roads, V, x0, t_end, edges=e)
     nseg = 0 if e is None else e.size - 1
     acc, dseg, nlift = model.march(pieces, np.asarray(q0, dtype=float), n_segments=nseg)
     seg_len = None if e is None else np.diff(e)[None, :]

@@ -8,9 +8,12 @@ reduction happens inside the compiled loop of the exact integrator
 """
 from __future__ import annotations
 
+from collections import OrderedDict
+
 import numpy as np
 
 from .. import roadload
+from .._checks import positive
 from ..integrators.newmark import LIFTOFF
 from ..metrics import obstacle_windows, risk_field
 from ..simulate import simulate
@@ -158,31 +161,75 @@ def _tyre_row(result, i, deficit) -> dict:
     }
 
 
+class _ExactSetup:
+    """What the metrics-only path needs of a (vehicle, road, obstacle window), whatever the
+    speed: the system, the tyres' roads, the static equilibrium, the D(%) edges."""
+
+    def __init__(self, vehicle, profile, obstacle_start, segment_length, covered_length,
+                 contact):
+        from ..simulate import static_equilibrium, tyre_roads, vehicle_profile
+        self.vehicle, self.given = vehicle, profile     # held: the key is their identity
+        profile = vehicle_profile(vehicle, profile)
+        self.profile = profile
+        self.system = system = vehicle.system()
+        self.x0 = profile.start + system.wheelbase
+        roads = tyre_roads(vehicle, system, profile, contact)
+        self.roads = [(r.x, r.z) for r in roads]
+        self.q0 = static_equilibrium(system, roads, self.x0)
+        (window,) = obstacle_windows(profile.obstacles, [obstacle_start],
+                                     covered_length=covered_length,
+                                     segment_length=segment_length)
+        nseg = int(round(window.covered_length / window.segment_length))
+        self.edges = float(obstacle_start) + window.segment_length * np.arange(nseg + 1)
+        self.Fst = np.array([t.static_load for t in system.tyres])
+        # segments a tyre does not reach by the end of the run are left out (as simulate)
+        self.reach = [self.edges[1:] <= profile.end - t.offset + 1e-9 for t in system.tyres]
+
+
+_SETUPS = OrderedDict()
+_SETUP_SLOTS = 8
+
+
+def _exact_setup(vehicle, profile, speed, obstacle_start, segment_length, covered_length,
+                 contact):
+    """The :class:`_ExactSetup` of these arguments, kept for the next speeds of a study (the
+    inputs are checked, at ``speed`` [m/s], when it is made)."""
+    key = (id(vehicle), id(profile), float(obstacle_start), segment_length, covered_length,
+           contact if isinstance(contact, str) else id(contact))
+    hit = _SETUPS.get(key)
+    if hit is not None and hit.vehicle is vehicle and hit.given is profile:
+        _SETUPS.move_to_end(key)
+        return hit
+    from ..simulate import check_inputs
+    check_inputs(vehicle, profile, speed)
+    hit = _ExactSetup(vehicle, profile, obstacle_start, segment_length, covered_length,
+                      contact)
+    _SETUPS[key] = hit
+    while len(_SETUPS) > _SETUP_SLOTS:
+        _SETUPS.popitem(last=False)
+    return hit
+
+
 def _exact_rows(vehicle, profile, speed, obstacle_start, segment_length, covered_length,
                 thresholds, contact):
     """The rows of :func:`crossing_rows` from the metrics-only exact path."""
     from ..integrators.exact import crossing_metrics
-    from ..simulate import check_inputs, static_equilibrium, tyre_roads, vehicle_profile
-    profile = vehicle_profile(vehicle, profile)
-    V = check_inputs(vehicle, profile, speed)[0]
-    system = vehicle.system()
-    x0 = profile.start + system.wheelbase
-    roads = tyre_roads(vehicle, system, profile, contact)
-    q0 = static_equilibrium(system, roads, x0)
-    (window,) = obstacle_windows(profile.obstacles, [obstacle_start],
-                                 covered_length=covered_length, segment_length=segment_length)
-    nseg = int(round(window.covered_length / window.segment_length))
-    edges = float(obstacle_start) + window.segment_length * np.arange(nseg + 1)
-    m = crossing_metrics(system, [(r.x, r.z) for r in roads], V, x0, profile.end, q0,
-                         edges=edges)
-    Fst = np.array([t.static_load for t in system.tyres])
+    from ..simulate import MAX_SPEED, check_inputs
+    su = _exact_setup(vehicle, profile, speed, obstacle_start, segment_length, covered_length,
+                      contact)
+    if np.isscalar(speed):              # the road and the vehicle were checked with the setup
+        V = positive("speed", speed, "m/s")
+        if V > MAX_SPEED:
+            check_inputs(vehicle, profile, speed)
+    else:
+        V = check_inputs(vehicle, profile, speed)[0]
+    system, edges, Fst = su.system, su.edges, su.Fst
+    m = crossing_metrics(system, su.roads, V, su.x0, su.profile.end, su.q0, edges=edges)
     dlc = m.dlc(Fst)
     sf = m.stress_factor(Fst)
     rows = []
     for i, ty in enumerate(system.tyres):
-        # segments the tyre does not reach by the end of the run are left out (as simulate)
-        reach = profile.end - ty.offset
-        D = m.D_percent[i][edges[1:] <= reach + 1e-9]
+        D = m.D_percent[i][su.reach[i]]
         fields = risk_field(D, thresholds)
         f_max = float(m.max_force[i])
         airborne = float(V * m.airborne_time[i])
