@@ -56,7 +56,7 @@ METRIC_MARGIN = 1e-3    # [-] of the static load: extrema and the Fst crossings 
 DONE = 0
 NEED_ROOM = 1
 
-_JIT = dict(cache=True, error_model="numpy", _nrt=False)
+_JIT = dict(cache=True, error_model="numpy", _nrt=False, fastmath={"reassoc", "contract"})
 _JIT_INLINE = dict(_JIT, inline="always")
 
 # Gauss-Legendre rule on [0, 1] used for the integrals of F^2 and F^4 on whole pieces (4 nodes:
