@@ -162,3 +162,81 @@ def test_study_key_method_selects_the_exact_path_and_keeps_old_hashes():
     road, x_b, _ = study_road(ex, "average-principal", 0, 0)
     want, _ = crossing_rows(CAR, road, 40 / 3.6, dt=ex.dt, obstacle_start=x_b, method="exact")
     assert list(rows.max_force_N) == [w["max_force_N"] for w in want]
+
+
+def _metrics_with(model, vehicle, prof, V):
+    """The metrics path marched on ``model`` (its own caches) over ``prof`` at ``V``."""
+    s = vehicle.system()
+    roads = vehicle.tyre_roads(prof) if hasattr(vehicle, "tyre_roads") else (prof, prof)
+    x0 = prof.start + s.wheelbase
+    q0 = static_equilibrium(s, roads, x0)
+    rr = [(r.x, r.z) for r in roads]
+    e = edges()
+    pieces = exact._road_pieces(model, rr, x0, prof.end, e).at_speed(model, V)
+    acc, dseg, nlift = model.march(pieces, q0, n_segments=e.size - 1)
+    return acc.copy(), dseg.copy(), nlift.copy()
+
+
+def test_a_one_piece_candidate_buffer_gives_the_same_extremes(monkeypatch):
+    # interior extremes are evaluated at the end, or whenever the buffer overflows: the
+    # skipped pieces cannot hold one, so the extremes are the same values either way
+    prof = road(seed=11)
+    ref = _metrics_with(exact.ExactModel(CAR.system()), CAR, prof, 70 / 3.6)
+    monkeypatch.setattr(exact, "CANDIDATES", 1)
+    one = _metrics_with(exact.ExactModel(CAR.system()), CAR, prof, 70 / 3.6)
+    np.testing.assert_array_equal(one[0][:, 4:], ref[0][:, 4:])
+    np.testing.assert_allclose(one[0], ref[0], rtol=1e-14)
+    np.testing.assert_array_equal(one[2], ref[2])
+
+
+def test_evicted_switch_states_give_the_same_metrics(monkeypatch):
+    # a full car with stops and asymmetric dampers meets more switch states than a 3-slot
+    # cache holds: slots are evicted (after the candidates that use them are evaluated)
+    from test_exact_generic import full_nonlinear
+    car = full_nonlinear()
+    tracks = TwoTrackProfile.from_roughness(road(seed=7, obstacle=None),
+                                            road(seed=8, obstacle=None),
+                                            [obstacle_preset("cushion", X_B + 0.5, y=-0.4)])
+    ref = _metrics_with(exact.ExactModel(car.system()), car, tracks, 40 / 3.6)
+    monkeypatch.setattr(exact, "CACHE_SLOTS", 3)
+    small = exact.ExactModel(car.system())
+    got = _metrics_with(small, car, tracks, 40 / 3.6)
+    assert small.meta[1] > 0 or small.meta[0] == 3      # the cache was full
+    Fst = small.Fst
+    np.testing.assert_array_equal(got[2], ref[2])
+    assert got[2].sum() > 0
+    np.testing.assert_allclose(got[0][:, 4:], ref[0][:, 4:], rtol=0, atol=1e-9 * Fst.max())
+    np.testing.assert_allclose(got[1], ref[1], rtol=0, atol=1e-9 * Fst.max())
+
+
+def test_road_pieces_at_speed_are_the_time_pieces():
+    # the speed-independent structure (in distance) scaled by 1 / V equals the pieces built
+    # in time at that speed
+    s = CAR.system()
+    prof = road(seed=3)
+    model = exact.ExactModel.of(s)
+    rr = [(prof.x, prof.z)] * 2
+    x0 = prof.start + s.wheelbase
+    V = 50 / 3.6
+    a = exact._road_pieces(model, rr, x0, prof.end, edges()).at_speed(model, V)
+    b = exact._pieces(model, rr, V, x0, (prof.end - x0) / V, edges=edges())
+    assert a[0].size == b[0].size
+    np.testing.assert_allclose(a[0], b[0], rtol=0, atol=1e-12)      # lengths [s]
+    np.testing.assert_array_equal(a[1] >= 0, b[1] >= 0)              # cached lengths
+    for k in (2, 3, 4):                                              # road, slope, segment
+        np.testing.assert_allclose(a[k], b[k], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a[6], b[6], rtol=0, atol=1e-10)       # boundaries [s]
+
+
+def test_a_speed_slow_enough_to_split_pieces_takes_the_time_pieces():
+    s = CAR.system()
+    prof = road(seed=4)
+    model = exact.ExactModel.of(s)
+    rp = exact._road_pieces(model, [(prof.x, prof.z)] * 2, prof.start + s.wheelbase,
+                            prof.end, edges())
+    V = 0.5 * rp.hx_max / model.h_max
+    assert rp.hx_max > model.h_max * V                  # the split path is taken
+    s_, a, b = metrics_pair(CAR, prof, V)
+    Fst = np.array([t.static_load for t in s_.tyres])
+    np.testing.assert_allclose(a.D_percent, b.D_percent, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(a.max_force, b.max_force, rtol=0, atol=1e-9 * Fst.max())
