@@ -232,6 +232,16 @@ def deriv(Abar, slot, y, yd, n, nt):
 
 
 @njit(**_JIT_INLINE)
+def hermite_bounds(f0, d0, f1, d1, h):
+    """Bounds on ``[0, h]`` that enclose :func:`hermite_range`, without a root: the
+    interpolant departs from its chord by ``t (1-t) [(h d0 - df)(1-t) - (h d1 - df) t]``
+    (``df = f1 - f0``, ``t`` in [0, 1]), at most ``4/27 (|h d0 - df| + |h d1 - df|)``."""
+    df = f1 - f0
+    e = (4.0 / 27.0) * (abs(h * d0 - df) + abs(h * d1 - df))
+    return min(f0, f1) - e, max(f0, f1) + e
+
+
+@njit(**_JIT_INLINE)
 def hermite_range(f0, d0, f1, d1, h):
     """Smallest and largest value on ``[0, h]`` of the cubic Hermite interpolant of the values
     ``f0, f1`` and rates ``d0, d1`` at the ends."""
@@ -709,8 +719,16 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
                 if c[t]:
                     f0 = fdot(FK, slot, t, 0, y)
                     f1 = fdot(FK, slot, t, 0, y1)
-                    lo, hi = hermite_range(f0, fdot(FK, slot, t, 1, y), f1,
-                                           fdot(FK, slot, t, 1, y1), L)
+                    d0 = fdot(FK, slot, t, 1, y)
+                    d1 = fdot(FK, slot, t, 1, y1)
+                    # a cheap enclosure of the Hermite range; the range itself only where the
+                    # enclosure says an event or a metric may need it
+                    lo, hi = hermite_bounds(f0, d0, f1, d1, L)
+                    mg = METRIC_MARGIN * Fst[t]
+                    if (lo <= FORCE_MARGIN * Fst[t] or hi + mg > max(acc[t, 4], f0, f1)
+                            or lo - mg < min(acc[t, 5], f0, f1)
+                            or (sid[j, t] >= 0 and lo - mg < Fst[t] < hi + mg)):
+                        lo, hi = hermite_range(f0, d0, f1, d1, L)
                     frng[0, t] = lo
                     frng[1, t] = hi
                     frng[2, t] = min(f0, f1)
