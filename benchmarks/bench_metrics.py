@@ -146,12 +146,53 @@ def _study(realisations, workers):
 
 
 def _memory_child(realisations, workers):
+    """One study run in this fresh process; prints the peak resident memory [MB] of this
+    process and of the study's worker processes as JSON.
+
+    The workers are forked by the pool's forkserver, so they are this process's grandchildren
+    and the forkserver, which outlives the study, is the one that waits for them:
+    ``getrusage(RUSAGE_CHILDREN)`` here does not see them (it is printed beside, as a check).
+    Their memory is sampled instead (psutil, every 20 ms, every descendant process).
+    """
     import resource
+    import threading
+
+    import psutil
+    me = psutil.Process()
+    peaks, depth, stop = {}, {}, threading.Event()
+
+    def sample():
+        while True:
+            try:
+                peaks[me.pid] = max(peaks.get(me.pid, 0), me.memory_info().rss)
+                for child in me.children(recursive=True):
+                    try:
+                        rss = child.memory_info().rss
+                        if child.pid not in depth:
+                            depth[child.pid] = 1 if child.ppid() == me.pid else 2
+                    except psutil.Error:        # ended meanwhile
+                        continue
+                    peaks[child.pid] = max(peaks.get(child.pid, 0), rss)
+            except psutil.Error:
+                pass
+            if stop.wait(0.02):
+                return
+
+    sampler = threading.Thread(target=sample, daemon=True)
+    sampler.start()
     n, rate, wall = _study(realisations, workers)
-    self_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    stop.set()
+    sampler.join()
+    workers_b = [peaks[p] for p, d in depth.items() if d == 2]   # forked by the forkserver
+    helpers_b = [peaks[p] for p, d in depth.items() if d == 1]   # forkserver, resource tracker
     kids_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    print(json.dumps({"n": n, "rate": rate, "self_mb": self_kb / 1024,
-                      "workers_mb": kids_kb / 1024}))
+    print(json.dumps({"n": n, "rate": rate, "self_mb": peaks.get(me.pid, 0) / 2**20,
+                      "self_rusage_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+                      / 1024,
+                      "workers_mb": max(workers_b, default=0) / 2**20,
+                      "n_workers": len(workers_b),
+                      "helpers_mb": max(helpers_b, default=0) / 2**20,
+                      "children_rusage_mb": kids_kb / 1024}))
 
 
 def main(argv=None):
@@ -185,7 +226,10 @@ def main(argv=None):
                                  check=True).stdout.strip().splitlines()[-1]
             m = json.loads(out)
             print(f"  peak RSS, {m['n']:6d} crossings: main {m['self_mb']:.0f} MB, largest "
-                  f"worker {m['workers_mb']:.0f} MB")
+                  f"of its {m['n_workers']} workers {m['workers_mb']:.0f} MB, forkserver "
+                  f"{m['helpers_mb']:.0f} MB (sampled every 20 ms; getrusage: main "
+                  f"{m['self_rusage_mb']:.0f} MB, children {m['children_rusage_mb']:.0f} MB, "
+                  f"which misses the workers)")
 
 
 if __name__ == "__main__":

@@ -330,6 +330,29 @@ def test_outputs_and_plots(serial_rows, tmp_path):
     np.testing.assert_allclose(drawn["lines"][0].get_xdata(), [20, 45, 70])
 
 
+def test_outputs_are_those_of_the_whole_table_read_chunk_by_chunk(serial_rows, tmp_path,
+                                                                   monkeypatch):
+    """rows.csv is assembled from per-(vehicle, speed) parts and the aggregate from running
+    sums (memory flat in the number of crossings): the same files as from the whole table."""
+    from bumpsim.escaping import csv_safe_frame
+    from bumpsim.studies import AggregateSums
+    import bumpsim.studies.run as run_module
+    monkeypatch.setattr(run_module, "ROW_PARTS_OPEN", 4)   # 6 (vehicle, speed) pairs: 2 passes
+    s = study_from_dict(small(obstacles=[{"preset": "paper", "label": "=hump, \"paper\""}]))
+    run_study(s, tmp_path, workers=1, plots=False)
+    rows = read_rows(tmp_path)
+    assert (tmp_path / "rows.csv").read_text() == csv_safe_frame(rows).to_csv(
+        index=False, float_format="%.10g")
+    whole = aggregate(rows)
+    assert (tmp_path / "aggregate.csv").read_text() == csv_safe_frame(whole).to_csv(
+        index=False, float_format="%.6g")
+    sums = AggregateSums()
+    for chunk in sorted((tmp_path / "chunks").glob("chunk-*.parquet")):
+        sums.add(pd.read_parquet(chunk).sort_values("crossing", kind="stable"))
+    pd.testing.assert_frame_equal(sums.table(), whole, check_exact=True)
+    assert not list(tmp_path.glob(".*.tmp"))               # the parts are removed
+
+
 # ----------------------------------------------------------------------------- critical speed
 def test_critical_speed_on_a_flat_road_lies_in_the_bracket_of_a_dense_sweep():
     car = bumpsim.vehicle_preset("passenger-car")

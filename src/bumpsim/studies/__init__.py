@@ -18,7 +18,8 @@ from .spec import Study, ObstacleSpec, load_study, study_from_dict, road_seed, K
 from .crossing import crossing_rows, ROW_METRICS
 from .run import (Chunk, plan_chunks, run_chunk, run_study, read_rows, finished_chunks,
                   write_outputs, study_road, StudyRun, ROW_KEYS)
-from .aggregate import wilson_interval, aggregate, crossing_table, aggregate_markdown
+from .aggregate import (wilson_interval, aggregate, AggregateSums, crossing_table,
+                        aggregate_markdown)
 from .critical import critical_speed, CriticalSpeed
 from .traffic import (Fleet, FleetClass, SpeedDistribution, SpeedBands, MonteCarlo,
                       SPEED_DISTRIBUTIONS, speed_distribution, batch_draws)
@@ -29,7 +30,7 @@ __all__ = ["Study", "ObstacleSpec", "load_study", "study_from_dict", "road_seed"
            "KEEP_CHOICES", "crossing_rows", "ROW_METRICS", "Chunk",
            "plan_chunks", "run_chunk", "run_study", "read_rows", "finished_chunks",
            "write_outputs", "study_road", "StudyRun", "ROW_KEYS", "wilson_interval",
-           "aggregate", "crossing_table", "aggregate_markdown", "critical_speed",
+           "aggregate", "AggregateSums", "crossing_table", "aggregate_markdown", "critical_speed",
            "CriticalSpeed", "Fleet", "FleetClass", "SpeedDistribution", "SpeedBands",
            "MonteCarlo", "SPEED_DISTRIBUTIONS", "speed_distribution", "batch_draws",
            "stratified_share", "plain_share", "traffic_table", "band_table", "run_fleet_study"]

@@ -5,11 +5,11 @@ import math
 
 import numpy as np
 import pandas as pd
-from scipy.stats import norm
+from scipy.special import ndtri
 
 from ..escaping import markdown_cell
 
-__all__ = ["wilson_interval", "crossing_table", "aggregate", "GROUP_COLUMNS",
+__all__ = ["wilson_interval", "crossing_table", "aggregate", "AggregateSums", "GROUP_COLUMNS",
            "CRITERIA", "aggregate_markdown", "axle_of", "AXLE_OF_TYRE"]
 
 #: One aggregate row per combination of these columns.
@@ -47,7 +47,7 @@ def wilson_interval(k, n, confidence=0.95):
     n = np.asarray(n, dtype=float)
     if np.any(n <= 0) or np.any(k < 0) or np.any(k > n):
         raise ValueError("need 0 <= k <= n and n > 0")
-    z = norm.ppf(0.5 + 0.5 * confidence)
+    z = ndtri(0.5 + 0.5 * confidence)      # the normal quantile (scipy.stats.norm.ppf)
     p = k / n
     denom = 1.0 + z * z / n
     centre = (p + z * z / (2.0 * n)) / denom
@@ -96,7 +96,8 @@ def aggregate(rows: pd.DataFrame, confidence=0.95) -> pd.DataFrame:
 
     A crossing counts for a criterion when any of its tyres meets it (columns ``*_front`` and
     ``*_rear`` give each axle alone: its tyre, or either wheel of that axle of a full car). Probabilities are the fraction of realisations; the
-    interval is Wilson's score interval at ``confidence``.
+    interval is Wilson's score interval at ``confidence``. The same table as
+    :class:`AggregateSums` fed the rows in parts.
 
     Parameters
     ----------
@@ -114,33 +115,122 @@ def aggregate(rows: pd.DataFrame, confidence=0.95) -> pd.DataFrame:
         ``k_<c>, p_<c>, p_<c>_low, p_<c>_high, p_<c>_front, p_<c>_rear``, and
         ``mean_max_D_percent`` [%], ``mean_airborne_length_m`` [m].
     """
-    per = crossing_table(rows)
-    order = {c: pd.unique(rows[c]) for c in GROUP_COLUMNS}
-    g = per.groupby(GROUP_COLUMNS, sort=False)
-    out = g.size().rename("n_crossings").to_frame()
-    n = out["n_crossings"].to_numpy()
-    for name in CRITERIA:
-        k = g[name].sum().astype(int)
-        out[f"k_{name}"] = k
-        out[f"p_{name}"] = k / n
-        lo, hi = wilson_interval(k.to_numpy(), n, confidence)
-        out[f"p_{name}_low"] = lo
-        out[f"p_{name}_high"] = hi
-        for axle in ("front", "rear"):
-            out[f"p_{name}_{axle}"] = g[f"{name}_{axle}"].mean()
-    out["mean_max_D_percent"] = g["max_D_percent"].mean()
-    out["mean_airborne_length_m"] = g["airborne_length_m"].mean()
-    for c in DRIVER_COLUMNS:
-        if c in per:
-            out.insert(0, c, g[c].first())
-    out = out.reset_index()
-    # the study's own order (vehicles, roughness, obstacles as listed; speeds ascending)
-    for c in GROUP_COLUMNS:
-        out[c] = pd.Categorical(out[c], categories=order[c], ordered=True)
-    out = out.sort_values(["vehicle", "roughness", "obstacle", "speed_kmh"], ignore_index=True)
-    for c in GROUP_COLUMNS:
-        out[c] = out[c].astype(rows[c].dtype)
-    return out
+    sums = AggregateSums()
+    sums.add(rows)
+    return sums.table(confidence)
+
+
+class _Running:
+    """Count of the values seen and their compensated (Kahan) sum, NaN skipped."""
+
+    __slots__ = ("n", "total", "comp")
+
+    def __init__(self):
+        self.n = 0
+        self.total = 0.0
+        self.comp = 0.0
+
+    def add(self, v):
+        if v != v:                      # NaN: skipped, as pandas' mean
+            return
+        self.n += 1
+        y = v - self.comp
+        t = self.total + y
+        self.comp = (t - self.total) - y
+        self.total = t
+
+    def mean(self) -> float:
+        return self.total / self.n if self.n else float("nan")
+
+
+class AggregateSums:
+    """The aggregate of :func:`aggregate` from the rows given in parts (e.g. chunk by chunk),
+    holding per (vehicle, speed, roughness, obstacle) only counts and running sums: memory in
+    the number of those combinations, not in the number of crossings.
+
+    Give every crossing's rows in one part, and the crossings of each combination in crossing
+    order (as the chunk files of a study, in chunk order): the table is then that of
+    :func:`aggregate` on all rows at once, bit for bit.
+    """
+
+    def __init__(self):
+        self.index = {}
+        self.order = {c: {} for c in GROUP_COLUMNS}      # first-seen values, in order
+        self.dtypes = None
+        self.driver = None
+        self.n = []
+        self.k = {name: [] for name in CRITERIA}
+        self.axle = {f"{name}_{a}": [] for name in CRITERIA for a in ("front", "rear")}
+        self.first = []
+        self.max_D = []
+        self.airborne = []
+
+    def add(self, rows: pd.DataFrame) -> None:
+        """Add the rows of some whole crossings."""
+        if self.dtypes is None:
+            self.dtypes = {c: rows[c].dtype for c in GROUP_COLUMNS}
+            self.driver = [c for c in DRIVER_COLUMNS if c in rows]
+        for c in GROUP_COLUMNS:
+            self.order[c].update(dict.fromkeys(pd.unique(rows[c])))
+        per = crossing_table(rows)
+        keys = list(zip(*(per[c].tolist() for c in GROUP_COLUMNS)))
+        crit = {name: per[name].to_numpy(dtype=bool) for name in CRITERIA}
+        axle = {c: per[c].to_numpy(dtype=float, na_value=np.nan) for c in self.axle}
+        driver = {c: per[c].to_numpy(dtype=float, na_value=np.nan) for c in self.driver}
+        max_D = per["max_D_percent"].to_numpy(dtype=float)
+        airborne = per["airborne_length_m"].to_numpy(dtype=float)
+        for i, key in enumerate(keys):
+            g = self.index.get(key)
+            if g is None:
+                g = self.index[key] = len(self.n)
+                self.n.append(0)
+                for lst in self.k.values():
+                    lst.append(0)
+                for lst in self.axle.values():
+                    lst.append(_Running())
+                self.first.append({c: float("nan") for c in self.driver})
+                self.max_D.append(_Running())
+                self.airborne.append(_Running())
+            self.n[g] += 1
+            for name, hit in crit.items():
+                self.k[name][g] += int(hit[i])
+            for c, v in axle.items():
+                self.axle[c][g].add(v[i])
+            first = self.first[g]
+            for c, v in driver.items():
+                if first[c] != first[c]:        # groupby first: the first non-NaN value
+                    first[c] = v[i]
+            self.max_D[g].add(max_D[i])
+            self.airborne[g].add(airborne[i])
+
+    def table(self, confidence=0.95) -> pd.DataFrame:
+        """The aggregate table of the rows added so far (see :func:`aggregate`)."""
+        index = pd.MultiIndex.from_tuples(list(self.index), names=GROUP_COLUMNS)
+        out = pd.DataFrame({"n_crossings": np.array(self.n, dtype=np.int64)}, index=index)
+        n = out["n_crossings"].to_numpy()
+        for name in CRITERIA:
+            k = np.array(self.k[name], dtype=np.int64)
+            out[f"k_{name}"] = k
+            out[f"p_{name}"] = k / n
+            lo, hi = wilson_interval(k, n, confidence)
+            out[f"p_{name}_low"] = lo
+            out[f"p_{name}_high"] = hi
+            for axle in ("front", "rear"):
+                out[f"p_{name}_{axle}"] = [r.mean() for r in self.axle[f"{name}_{axle}"]]
+        out["mean_max_D_percent"] = np.array([r.mean() for r in self.max_D], dtype=float)
+        out["mean_airborne_length_m"] = np.array([r.mean() for r in self.airborne],
+                                                 dtype=float)
+        for c in self.driver:
+            out.insert(0, c, np.array([f[c] for f in self.first], dtype=float))
+        out = out.reset_index()
+        # the study's own order (vehicles, roughness, obstacles as listed; speeds ascending)
+        for c in GROUP_COLUMNS:
+            out[c] = pd.Categorical(out[c], categories=list(self.order[c]), ordered=True)
+        out = out.sort_values(["vehicle", "roughness", "obstacle", "speed_kmh"],
+                              ignore_index=True)
+        for c in GROUP_COLUMNS:
+            out[c] = out[c].astype(self.dtypes[c])
+        return out
 
 
 def aggregate_markdown(table: pd.DataFrame, confidence=0.95) -> str:

@@ -44,7 +44,7 @@ import pandas as pd
 from ..errors import InputError
 from .storage import (MANIFEST_NAME, FolderLock, Manifest, check_record, clean_temporaries,
                       durable_write, file_digest)
-from .aggregate import aggregate, aggregate_markdown
+from .aggregate import aggregate_markdown
 from .crossing import crossing_rows
 from ._preload import load_kernels as _warm_worker
 from .spec import FLAT_ROUGHNESS, Study
@@ -421,14 +421,9 @@ def _commit(out, result, manifest: Manifest | None = None):
                      "timeseries": series})
 
 
-def read_rows(out) -> pd.DataFrame:
-    """All rows of the finished chunks of a study folder, in study order (crossing, axle).
-
-    Raises
-    ------
-    InputError
-        No finished chunk, or a chunk file that cannot be read (named).
-    """
+def _row_files(out) -> list:
+    """The chunk files of a study folder in chunk order (the manifest's, else the files
+    present); InputError if there is none."""
     out = Path(out)
     manifest = Manifest(out).load()
     if manifest.path.exists():
@@ -439,10 +434,25 @@ def read_rows(out) -> pd.DataFrame:
                        if _CHUNK_RE.match(p.name))
     if not files:
         raise InputError(f"no finished chunk in {out}")
-    df = pd.concat([_read_parquet(p) for p in files], ignore_index=True)
+    return files
+
+
+def _in_order(df: pd.DataFrame) -> pd.DataFrame:
     # every crossing's rows are written together in the vehicle's tyre order: a stable sort
     # by crossing keeps it (front, rear; fl, fr, rl, rr)
     return df.sort_values("crossing", kind="stable").reset_index(drop=True)
+
+
+def read_rows(out) -> pd.DataFrame:
+    """All rows of the finished chunks of a study folder, in study order (crossing, axle).
+
+    Raises
+    ------
+    InputError
+        No finished chunk, or a chunk file that cannot be read (named).
+    """
+    return _in_order(pd.concat([_read_parquet(p) for p in _row_files(out)],
+                               ignore_index=True))
 
 
 def _holds_results(out) -> bool:
@@ -1231,6 +1241,79 @@ def run_study(study: Study, out, *, workers=None, scheduler=None, progress=False
     return session.result(study.n_crossings, len(chunks), complete, t_start)
 
 
+#: Parts of rows.csv (one per vehicle and speed) written at once by :func:`write_outputs`;
+#: a study with more (vehicle, speed) pairs reads its chunk files once more per this many.
+ROW_PARTS_OPEN = 128
+
+
+def _has_non_finite(df: pd.DataFrame) -> bool:
+    for col in df.columns:
+        s = df[col]
+        if pd.api.types.is_numeric_dtype(s) and not pd.api.types.is_bool_dtype(s):
+            if not np.isfinite(s.to_numpy(dtype=float, na_value=np.nan)).all():
+                return True
+    return False
+
+
+def _stream_rows(out, study: Study, files):
+    """Read the chunk files once, chunk by chunk: the aggregate's running sums, the row and
+    crossing counts, and rows.csv's text in parts, one temporary file per (vehicle, speed)
+    pair, in crossing order (the chunks of a pair's crossings come in chunk order).
+
+    Returns ``(sums, n_rows, n_crossings, header, parts)``, or None when a chunk holds a
+    non-finite number (the caller then says which, from the whole table). ``parts``: the
+    part files in study order, to be concatenated after ``header`` and removed.
+    """
+    from ..escaping import csv_safe_frame
+    from .aggregate import AggregateSums
+    out = Path(out)
+    n_pairs = len(study.vehicles) * len(study.speeds_kmh)
+    # crossing // stride = vehicle * n_speeds + speed (crossing_index)
+    stride = len(study.roughness) * len(study.obstacles) * study.realisations
+    sums = AggregateSums()
+    n_rows = n_crossings = 0
+    header = None
+    parts = [out / f".rows-part-{g:06d}.{os.getpid()}.tmp" for g in range(n_pairs)]
+    try:
+        for lo in range(0, n_pairs, ROW_PARTS_OPEN):
+            hi = min(lo + ROW_PARTS_OPEN, n_pairs)
+            handles = {g: open(parts[g], "w", newline="") for g in range(lo, hi)}
+            try:
+                for path in files:
+                    rows = _in_order(_read_parquet(path))
+                    if lo == 0:
+                        if _has_non_finite(rows):
+                            return None
+                        n_rows += len(rows)
+                        n_crossings += rows["crossing"].nunique()
+                        sums.add(rows)
+                        if header is None:
+                            header = csv_safe_frame(rows.iloc[:0]).to_csv(index=False)
+                    pair = rows["crossing"].to_numpy() // stride
+                    keep = (pair >= lo) & (pair < hi)
+                    if not keep.any():
+                        continue
+                    safe = csv_safe_frame(rows[keep])
+                    for g, part in safe.groupby(pair[keep], sort=True):
+                        part.to_csv(handles[int(g)], index=False, header=False,
+                                    float_format="%.10g")
+            finally:
+                for f in handles.values():
+                    f.close()
+    except BaseException:
+        _remove(parts)
+        raise
+    return sums, n_rows, n_crossings, header, parts
+
+
+def _remove(paths):
+    for p in paths:
+        try:
+            p.unlink()
+        except FileNotFoundError:
+            pass
+
+
 def write_outputs(out, study: Study, *, plots=True) -> dict:
     """rows.csv, aggregate.csv/.md, the plots and summary.json from the chunk files.
 
@@ -1238,20 +1321,43 @@ def write_outputs(out, study: Study, *, plots=True) -> dict:
     column. Text cells are escaped (:mod:`bumpsim.escaping`): no CSV cell starts a spreadsheet
     formula, no Markdown cell breaks its table. Each file is written durably;
     ``summary.json`` last.
+
+    The chunk files are read one at a time (:func:`_stream_rows`): rows.csv is assembled from
+    parts on disk and the aggregate from running sums, so the memory used does not grow with
+    the number of crossings.
     """
+    import shutil
+
     from .._checks import finite_table
     from ..escaping import csv_safe_frame
     out = Path(out)
-    rows = read_rows(out)
     n_expected = study.n_rows
-    if len(rows) != n_expected or rows["crossing"].nunique() != study.n_crossings:
-        raise InputError(f"{out}: the chunk files hold {len(rows)} rows, expected "
-                         f"{n_expected}; use a new --out folder")
-    finite_table(rows, f"{out}/rows.csv")
-    table = aggregate(rows)
-    finite_table(table, f"{out}/aggregate.csv")
-    with durable_write(out / "rows.csv") as tmp:
-        csv_safe_frame(rows).to_csv(tmp, index=False, float_format="%.10g")
+
+    def check_counts(n_rows, n_crossings):
+        if n_rows != n_expected or n_crossings != study.n_crossings:
+            raise InputError(f"{out}: the chunk files hold {n_rows} rows, expected "
+                             f"{n_expected}; use a new --out folder")
+
+    streamed = _stream_rows(out, study, _row_files(out))
+    if streamed is None:
+        # a non-finite number in some chunk: the whole table names its column and row
+        rows = read_rows(out)
+        check_counts(len(rows), rows["crossing"].nunique())
+        finite_table(rows, f"{out}/rows.csv")
+        raise InputError(f"{out}/rows.csv: a non-finite value; nothing was written")
+    sums, n_rows, n_crossings, header, parts = streamed
+    try:
+        check_counts(n_rows, n_crossings)
+        table = sums.table()
+        finite_table(table, f"{out}/aggregate.csv")
+        with durable_write(out / "rows.csv") as tmp:
+            with open(tmp, "w", newline="") as f:
+                f.write(header)
+                for part in parts:
+                    with open(part, newline="") as src:
+                        shutil.copyfileobj(src, f, 1 << 20)
+    finally:
+        _remove(parts)
     with durable_write(out / "aggregate.csv") as tmp:
         csv_safe_frame(table).to_csv(tmp, index=False, float_format="%.6g")
     from ..escaping import markdown_cell
@@ -1268,7 +1374,7 @@ def write_outputs(out, study: Study, *, plots=True) -> dict:
         from ..output.study import write_study_figures
         files += write_study_figures(table, out)
     summary = {"study_hash": study.hash, "n_crossings": study.n_crossings,
-               "n_rows": len(rows), "complete": True, "files": files}
+               "n_rows": n_rows, "complete": True, "files": files}
     with durable_write(out / "summary.json") as tmp:
         tmp.write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
     return summary
