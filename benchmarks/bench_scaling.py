@@ -3,7 +3,7 @@ single-threaded worker processes; crossings per second, parallel efficiency, Das
 local pool, and a check that the rows of all runs are bit-identical.
 
     python benchmarks/bench_scaling.py [--crossings N] [--grid] [--workers N] [--no-dask]
-                                       [--repeat K]
+                                       [--repeat K] [--overhead-realisations R]
 
 Default study: ``examples/studies/district_fleet.toml`` as a fixed sample of ``--crossings``
 crossings in one batch (no target, so no batch barriers). ``--grid`` runs instead the grid
@@ -65,6 +65,53 @@ def grid_study(realisations):
                             "realisations": realisations, "seed": 1})
 
 
+def overhead(realisations, rounds=3):
+    """Study on one worker / crossing_rows alone, for the same crossings (module docstring)."""
+    from bumpsim.studies import crossing_rows, study_from_dict, study_road
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from bench_metrics import study_dict
+    print(f"study overhead on one worker ({realisations} realisations, best of {rounds} "
+          f"interleaved rounds):")
+    for method, dt in (("exact", 1e-4), ("newmark", 1e-3)):
+        study = study_from_dict(study_dict(realisations, method=method, dt=dt))
+        roads = {(r, k): study_road(study, r, k, 0)[:2] for r in study.roughness
+                 for k in range(study.n_realisations(r))}
+
+        def calls():
+            for (rough, k), (road, x_b) in roads.items():
+                for v in study.vehicles:
+                    for s in study.speeds_kmh:
+                        crossing_rows(v, road, s / 3.6, dt=study.dt, obstacle_start=x_b,
+                                      method=study.method, **study.deficit)
+
+        def whole():
+            from bumpsim.studies import run_study
+            out = tempfile.mkdtemp(prefix="bumpsim-overhead-")
+            try:
+                c = time.process_time()
+                run = run_study(study, out, workers=1, finish=False)
+                return run.crossings_per_second, time.process_time() - c
+            finally:
+                shutil.rmtree(out, ignore_errors=True)
+
+        calls()                                               # warm-up (numba cache)
+        wall = {"calls": 0.0, "study": 0.0}
+        cpu = {"calls": 0.0, "study": 0.0}
+        for _ in range(rounds):
+            t, c = time.perf_counter(), time.process_time()
+            calls()
+            wall["calls"] = max(wall["calls"], study.n_crossings / (time.perf_counter() - t))
+            cpu["calls"] = max(cpu["calls"], study.n_crossings / (time.process_time() - c))
+            rate, c = whole()
+            wall["study"] = max(wall["study"], rate)
+            cpu["study"] = max(cpu["study"], study.n_crossings / c)
+        print(f"  {method:8s}: crossing_rows alone {wall['calls']:7.1f} crossings/s, study on "
+              f"1 worker {wall['study']:7.1f} crossings/s: ratio "
+              f"{wall['study'] / wall['calls']:.3f} (goal >= 0.9); per CPU second "
+              f"{cpu['study'] / cpu['calls']:.3f} (fsync waits not counted); load "
+              f"{os.getloadavg()[0]:.1f}")
+
+
 def baseline_rate(study):
     """Crossings per second of the study's first chunk run in this process (after a warm-up)."""
     from bumpsim.studies import run_chunk
@@ -109,7 +156,11 @@ def main(argv=None):
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--repeat", type=int, default=1, help="runs of each executor (best kept)")
     p.add_argument("--no-dask", action="store_true")
+    p.add_argument("--overhead-realisations", type=int, default=12,
+                   help="realisations of the study-overhead measurement (0: skip it)")
     args = p.parse_args(argv)
+    if args.overhead_realisations > 0:
+        overhead(args.overhead_realisations)
 
     from bumpsim.studies.run import rows_equal
 
