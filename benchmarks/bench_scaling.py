@@ -112,6 +112,57 @@ def overhead(realisations, rounds=3):
               f"{os.getloadavg()[0]:.1f}")
 
 
+def _ceiling_child(method, seconds):
+    """One process of :func:`ceiling`: warm up, say ready, wait for the go, run crossing_rows
+    over the same crossings for about ``seconds`` and print the rate."""
+    from bumpsim.studies import crossing_rows, study_from_dict, study_road
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from bench_metrics import study_dict
+    study = study_from_dict(study_dict(2, method=method, dt=1e-3))
+    roads = [study_road(study, r, k, 0)[:2] for r in study.roughness for k in range(2)]
+
+    def calls():
+        for road, x_b in roads:
+            for v in study.vehicles:
+                for s in study.speeds_kmh:
+                    crossing_rows(v, road, s / 3.6, dt=study.dt, obstacle_start=x_b,
+                                  method=study.method, **study.deficit)
+        return len(roads) * len(study.vehicles) * len(study.speeds_kmh)
+
+    t = time.perf_counter()
+    calls()
+    passes = max(1, round(seconds / (time.perf_counter() - t)))
+    print("ready", flush=True)
+    sys.stdin.readline()
+    t, n = time.perf_counter(), 0
+    for _ in range(passes):
+        n += calls()
+    print(n / (time.perf_counter() - t), flush=True)
+
+
+def ceiling(n_procs, method="exact", seconds=4.0):
+    """The machine's own parallel efficiency for this work: ``n_procs`` independent processes
+    running crossing_rows at once (no study, no executor) against one alone -> (rate alone,
+    mean rate of each of the n at once) [crossings/s]."""
+    import subprocess
+
+    def run(k):
+        procs = [subprocess.Popen([sys.executable, __file__, "--ceiling-child", method,
+                                   str(seconds)], stdin=subprocess.PIPE,
+                                  stdout=subprocess.PIPE, text=True) for _ in range(k)]
+        for p in procs:
+            assert p.stdout.readline().strip() == "ready"
+        for p in procs:                       # all at once
+            p.stdin.write("go\n")
+            p.stdin.flush()
+        rates = [float(p.communicate()[0].strip()) for p in procs]
+        return sum(rates) / k
+
+    alone = run(1)
+    together = run(n_procs)
+    return alone, together
+
+
 def baseline_rate(study):
     """Crossings per second of the study's first chunk run in this process (after a warm-up)."""
     from bumpsim.studies import run_chunk
@@ -156,9 +207,22 @@ def main(argv=None):
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--repeat", type=int, default=1, help="runs of each executor (best kept)")
     p.add_argument("--no-dask", action="store_true")
+    p.add_argument("--ceiling-child", nargs=2, help=argparse.SUPPRESS)
+    p.add_argument("--no-ceiling", action="store_true",
+                   help="skip the measurement of the machine's own parallel efficiency")
     p.add_argument("--overhead-realisations", type=int, default=12,
                    help="realisations of the study-overhead measurement (0: skip it)")
     args = p.parse_args(argv)
+    if args.ceiling_child:
+        _ceiling_child(args.ceiling_child[0], float(args.ceiling_child[1]))
+        return 0
+    if not args.no_ceiling:
+        for method in ("exact", "newmark"):
+            alone, each = ceiling(args.workers, method)
+            print(f"machine ceiling, {method}: {args.workers} independent processes running "
+                  f"crossing_rows at once, {each:7.1f} crossings/s each against {alone:7.1f} "
+                  f"alone: {each / alone:.2f} (the best parallel efficiency this machine "
+                  f"allows now); load {os.getloadavg()[0]:.1f}")
     if args.overhead_realisations > 0:
         overhead(args.overhead_realisations)
 
