@@ -110,29 +110,36 @@ def _breakdown():
     q0 = static_equilibrium(s, (road, road), x0)
     model = exact.ExactModel.of(s)
     e = x_b + 0.4 * np.arange(16)
-    t_end = (road.end - x0) / V
-    pieces = exact._pieces(model, roads, V, x0, t_end, edges=e)
-    model.march(pieces, q0, n_segments=15)
-    t = time.perf_counter()
-    for _ in range(n):
-        pieces = exact._pieces(model, roads, V, x0, t_end, edges=e)
-    t_pieces = (time.perf_counter() - t) / n
-    t = time.perf_counter()
-    for _ in range(n):
-        model.march(pieces, q0, n_segments=15)
-    t_march = (time.perf_counter() - t) / n
-    t = time.perf_counter()
-    for _ in range(n):
-        crossing_rows(v, road, V, dt=1e-4, obstacle_start=x_b, method="exact")
-    t_rows = (time.perf_counter() - t) / n
-    print(f"one exact crossing (car, 60 km/h, {pieces[0].size} pieces; Taylor evaluations "
-          f"{int(model.last_counts.sum())}):")
+
+    def best(f, k=n):
+        f()
+        b = np.inf
+        for _ in range(5):
+            t0 = time.perf_counter()
+            for _ in range(k):
+                f()
+            b = min(b, (time.perf_counter() - t0) / k)
+        return b
+
+    t_rp = best(lambda: exact._RoadPieces(model, roads, x0, road.end, e), 10)
+    rp = exact._road_pieces(model, roads, x0, road.end, e)
+    pieces = rp.at_speed(model, V)
+    t_speed = best(lambda: rp.at_speed(model, V))
+    t_march = best(lambda: model.march(pieces, q0, n_segments=15))
+    t_rows = best(lambda: crossing_rows(v, road, V, dt=1e-4, obstacle_start=x_b,
+                                        method="exact"))
+    counts = model.last_counts
+    print(f"one exact crossing (car, 60 km/h, {pieces[0].size} pieces; polynomials: "
+          f"{int(counts[0])} partial pieces, {int(counts[1])} event searches, {int(counts[2])} "
+          f"extremes or D(%) crossings resolved):")
     print(f"  road synthesis (once per road, shared by 16 crossings) {1e3 * t_road:6.2f} ms")
+    print(f"  road pieces in distance (once per road and vehicle)    {1e3 * t_rp:6.2f} ms")
     print(f"  crossing_rows(method='exact')                         {1e3 * t_rows:6.2f} ms")
-    print(f"    of which pieces (compiled merge)                    {1e3 * t_pieces:6.2f} ms")
-    print(f"    of which compiled loop                              {1e3 * t_march:6.2f} ms")
-    print(f"    of which the rest (inputs, static equilibrium, rows) "
-          f"{1e3 * (t_rows - t_pieces - t_march):6.2f} ms")
+    print(f"    of which the pieces at this speed                   {1e3 * t_speed:6.2f} ms")
+    print(f"    of which compiled loop                              {1e3 * t_march:6.2f} ms "
+          f"({1e9 * t_march / pieces[0].size:.0f} ns per piece)")
+    print(f"    of which the rest (checks, row dictionaries)        "
+          f"{1e3 * (t_rows - t_speed - t_march):6.2f} ms")
 
 
 def _study(realisations, workers):
