@@ -330,14 +330,17 @@ def test_outputs_and_plots(serial_rows, tmp_path):
     np.testing.assert_allclose(drawn["lines"][0].get_xdata(), [20, 45, 70])
 
 
+@pytest.mark.parametrize("batch", [1, 200_000], ids=["chunk-by-chunk", "one-batch"])
 def test_outputs_are_those_of_the_whole_table_read_chunk_by_chunk(serial_rows, tmp_path,
-                                                                   monkeypatch):
+                                                                   monkeypatch, batch):
     """rows.csv is assembled from per-(vehicle, speed) parts and the aggregate from running
-    sums (memory flat in the number of crossings): the same files as from the whole table."""
+    sums (memory flat in the number of crossings), the chunks read in batches of whole chunks
+    (one chunk each, or all at once): the same files as from the whole table."""
     from bumpsim.escaping import csv_safe_frame
     from bumpsim.studies import AggregateSums
     import bumpsim.studies.run as run_module
     monkeypatch.setattr(run_module, "ROW_PARTS_OPEN", 4)   # 6 (vehicle, speed) pairs: 2 passes
+    monkeypatch.setattr(run_module, "ROW_BATCH", batch)
     s = study_from_dict(small(obstacles=[{"preset": "paper", "label": "=hump, \"paper\""}]))
     run_study(s, tmp_path, workers=1, plots=False)
     rows = read_rows(tmp_path)

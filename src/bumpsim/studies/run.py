@@ -1255,10 +1255,31 @@ def _has_non_finite(df: pd.DataFrame) -> bool:
     return False
 
 
+ROW_BATCH = 200_000
+"""Rows read from the chunk files before they are written out together [-] (about 60 MB of
+table): bounded memory, and per-call costs paid once per batch, not once per chunk."""
+
+
+def _row_batches(files):
+    """The rows of the chunk files in study order, in batches of about ROW_BATCH rows (whole
+    chunks; the crossings of a (vehicle, speed) pair increase from batch to batch, as they do
+    from chunk to chunk)."""
+    buf, n = [], 0
+    for path in files:
+        buf.append(_read_parquet(path))
+        n += len(buf[-1])
+        if n >= ROW_BATCH:
+            yield _in_order(pd.concat(buf, ignore_index=True))
+            buf, n = [], 0
+    if buf:
+        yield _in_order(pd.concat(buf, ignore_index=True))
+
+
 def _stream_rows(out, study: Study, files):
-    """Read the chunk files once, chunk by chunk: the aggregate's running sums, the row and
-    crossing counts, and rows.csv's text in parts, one temporary file per (vehicle, speed)
-    pair, in crossing order (the chunks of a pair's crossings come in chunk order).
+    """Read the chunk files once, in batches of whole chunks (:func:`_row_batches`): the
+    aggregate's running sums, the row and crossing counts, and rows.csv's text in parts, one
+    temporary file per (vehicle, speed) pair, in crossing order (the chunks of a pair's
+    crossings come in chunk order).
 
     Returns ``(sums, n_rows, n_crossings, header, parts)``, or None when a chunk holds a
     non-finite number (the caller then says which, from the whole table). ``parts``: the
@@ -1279,8 +1300,7 @@ def _stream_rows(out, study: Study, files):
             hi = min(lo + ROW_PARTS_OPEN, n_pairs)
             handles = {g: open(parts[g], "w", newline="") for g in range(lo, hi)}
             try:
-                for path in files:
-                    rows = _in_order(_read_parquet(path))
+                for rows in _row_batches(files):
                     if lo == 0:
                         if _has_non_finite(rows):
                             return None
