@@ -4,6 +4,7 @@ local pool, and a check that the rows of all runs are bit-identical.
 
     python benchmarks/bench_scaling.py [--crossings N] [--grid] [--workers N] [--no-dask]
                                        [--repeat K] [--overhead-realisations R]
+                                       [--no-ceiling]
 
 Default study: ``examples/studies/district_fleet.toml`` as a fixed sample of ``--crossings``
 crossings in one batch (no target, so no batch barriers). ``--grid`` runs instead the grid
@@ -32,6 +33,22 @@ fraction (task time over N x wall time). The load average is printed before ever
 above about the number of cores means other processes share them and the efficiency measures
 that contention. ``--repeat K`` runs the three executors K times (interleaved) and prints the
 best of each, which is the least disturbed by other processes.
+
+Before the executors, two measurements that put the efficiency in context:
+
+* **machine ceiling**: N independent processes running ``crossing_rows`` in a loop at once
+  (no study, no executor, started together), the rate of each against one process alone:
+  the best parallel efficiency the machine gives this work at the time (the cores' shared
+  caches and memory bandwidth, and whatever else runs: with other jobs it drops towards
+  1 / N); ``--no-ceiling`` skips it.
+* **study overhead on one worker**: for the grid study of ``bench_metrics.py`` (car and truck,
+  30-100 km/h, both paper roughness levels, 200 m roads; ``--overhead-realisations``
+  realisations, default 6) with ``method = "exact"`` and with Newmark at dt = 1 ms, the study
+  run by ``run_study(workers=1, finish=False)`` (road synthesis, rows, Parquet, fsync'd chunk
+  files and manifest: the execution phase) against ``crossing_rows`` alone called in this
+  process for the same crossings (roads made beforehand, untimed), interleaved, best of 7
+  rounds; the ratio of the rates (goal >= 0.9), and the same per CPU second (less sensitive
+  to other processes; fsync waits not counted).
 """
 from __future__ import annotations
 
@@ -65,7 +82,7 @@ def grid_study(realisations):
                             "realisations": realisations, "seed": 1})
 
 
-def overhead(realisations, rounds=3):
+def overhead(realisations, rounds=7):
     """Study on one worker / crossing_rows alone, for the same crossings (module docstring)."""
     from bumpsim.studies import crossing_rows, study_from_dict, study_road
     sys.path.insert(0, str(ROOT / "benchmarks"))
@@ -210,7 +227,7 @@ def main(argv=None):
     p.add_argument("--ceiling-child", nargs=2, help=argparse.SUPPRESS)
     p.add_argument("--no-ceiling", action="store_true",
                    help="skip the measurement of the machine's own parallel efficiency")
-    p.add_argument("--overhead-realisations", type=int, default=12,
+    p.add_argument("--overhead-realisations", type=int, default=6,
                    help="realisations of the study-overhead measurement (0: skip it)")
     args = p.parse_args(argv)
     if args.ceiling_child:

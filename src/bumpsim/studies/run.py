@@ -1062,6 +1062,43 @@ def close_client(client, owned):
         _close_client(client)
 
 
+class _Committer:
+    """Commits a study's results in a thread of its own, one at a time and in the order
+    received, so that the fsync waits of one chunk overlap the computation of the next (on
+    one worker, the chunks run in this process) or the wait for the next result.
+
+    :meth:`submit` first waits for the previous commit (at most one result waits in memory)
+    and raises its error, if any; :meth:`close` waits for the last one. Both wait inside
+    ``deferred`` (no signal interrupts them; one received meanwhile is raised at their end, as
+    for a commit in the main thread), so the commit in progress is always finished before the
+    run ends and the folder's lock is released (a file is complete or absent, :func:`_commit`).
+    """
+
+    def __init__(self, commit, deferred=nullcontext):
+        from concurrent.futures import ThreadPoolExecutor
+        self.commit = commit
+        self.deferred = deferred
+        self.thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix="bumpsim-commit")
+        self.pending = None
+
+    def _wait(self):
+        fut, self.pending = self.pending, None
+        if fut is not None:
+            fut.result()
+
+    def submit(self, result):
+        with self.deferred():
+            self._wait()
+            self.pending = self.thread.submit(self.commit, result)
+
+    def close(self):
+        with self.deferred():
+            try:
+                self._wait()
+            finally:
+                self.thread.shutdown(wait=True)
+
+
 class _Session:
     """One run of a study into its folder, under the lock: the finished chunks, the executor,
     the commits, the counters and the progress bar (:func:`study_session`)."""
@@ -1093,19 +1130,23 @@ class _Session:
         (self.out / "summary.json").unlink(missing_ok=True)
         sizes = {c.id: c.n_crossings(self.study) for c in pending}
 
-        def on_result(result):
-            with self.signals.deferred():
-                _commit(self.out, result, self.manifest)
-                self.done.add(result["id"])
-                self.n_run += 1
-                self.n_crossings += sizes[result["id"]]
-                self.timeline.append((time.perf_counter() - self.t_exec, sizes[result["id"]]))
+        def commit(result):
+            # in the commit thread: durable files, then the manifest line, then the counters
+            _commit(self.out, result, self.manifest)
+            self.done.add(result["id"])
+            self.n_run += 1
+            self.n_crossings += sizes[result["id"]]
+            self.timeline.append((time.perf_counter() - self.t_exec, sizes[result["id"]]))
             if self.bar is not None:
                 self.bar.update(sizes[result["id"]])
 
+        committer = _Committer(commit, self.signals.deferred)
         try:
-            self.executor.map(self.study, pending, on_result)
+            self.executor.map(self.study, pending, committer.submit)
         finally:
+            # every result received is committed before the run returns (and before the
+            # folder's lock is released); no signal interrupts that wait
+            committer.close()
             self.t_last = time.perf_counter()
 
     def deferred(self):
