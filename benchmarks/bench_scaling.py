@@ -224,6 +224,8 @@ def main(argv=None):
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--repeat", type=int, default=1, help="runs of each executor (best kept)")
     p.add_argument("--no-dask", action="store_true")
+    p.add_argument("--dask-profile", action="store_true",
+                   help="keep the Dask workers' statistical profiler on (the Dask default)")
     p.add_argument("--ceiling-child", nargs=2, help=argparse.SUPPRESS)
     p.add_argument("--no-ceiling", action="store_true",
                    help="skip the measurement of the machine's own parallel efficiency")
@@ -258,12 +260,18 @@ def main(argv=None):
     best, ref, same = {}, None, True
     cluster = client = None
     if not args.no_dask:
+        import dask
         import distributed
         t0 = time.perf_counter()
-        cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                           dashboard_address=None)
+        # the workers' statistical profiler (a stack sample every 10 ms) costs a few % of a
+        # worker's CPU with a compiled loop; docs/studies.md advises turning it off on study
+        # workers (DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False); --dask-profile keeps it
+        with dask.config.set({"distributed.worker.profile.enabled": args.dask_profile}):
+            cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1,
+                                               processes=True, dashboard_address=None)
         client = distributed.Client(cluster)
-        print(f"Dask LocalCluster started in {time.perf_counter() - t0:.1f} s (not timed)")
+        print(f"Dask LocalCluster started in {time.perf_counter() - t0:.1f} s (not timed); "
+              f"worker profiler {'on' if args.dask_profile else 'off'}")
     try:
         for k in range(args.repeat):
             print(f"run {k + 1} of {args.repeat}:")
