@@ -4,6 +4,7 @@ local pool, and a check that the rows of all runs are bit-identical.
 
     python benchmarks/bench_scaling.py [--crossings N] [--grid] [--workers N] [--no-dask]
                                        [--repeat K] [--overhead-realisations R]
+                                       [--no-ceiling]
 
 Default study: ``examples/studies/district_fleet.toml`` as a fixed sample of ``--crossings``
 crossings in one batch (no target, so no batch barriers). ``--grid`` runs instead the grid
@@ -32,6 +33,22 @@ fraction (task time over N x wall time). The load average is printed before ever
 above about the number of cores means other processes share them and the efficiency measures
 that contention. ``--repeat K`` runs the three executors K times (interleaved) and prints the
 best of each, which is the least disturbed by other processes.
+
+Before the executors, two measurements that put the efficiency in context:
+
+* **machine ceiling**: N independent processes running ``crossing_rows`` in a loop at once
+  (no study, no executor, started together), the rate of each against one process alone:
+  the best parallel efficiency the machine gives this work at the time (the cores' shared
+  caches and memory bandwidth, and whatever else runs: with other jobs it drops towards
+  1 / N); ``--no-ceiling`` skips it.
+* **study overhead on one worker**: for the grid study of ``bench_metrics.py`` (car and truck,
+  30-100 km/h, both paper roughness levels, 200 m roads; ``--overhead-realisations``
+  realisations, default 6) with ``method = "exact"`` and with Newmark at dt = 1 ms, the study
+  run by ``run_study(workers=1, finish=False)`` (road synthesis, rows, Parquet, fsync'd chunk
+  files and manifest: the execution phase) against ``crossing_rows`` alone called in this
+  process for the same crossings (roads made beforehand, untimed), interleaved, best of 7
+  rounds; the ratio of the rates (goal >= 0.9), and the same per CPU second (less sensitive
+  to other processes; fsync waits not counted).
 """
 from __future__ import annotations
 
@@ -65,7 +82,7 @@ def grid_study(realisations):
                             "realisations": realisations, "seed": 1})
 
 
-def overhead(realisations, rounds=3):
+def overhead(realisations, rounds=7):
     """Study on one worker / crossing_rows alone, for the same crossings (module docstring)."""
     from bumpsim.studies import crossing_rows, study_from_dict, study_road
     sys.path.insert(0, str(ROOT / "benchmarks"))
@@ -207,10 +224,12 @@ def main(argv=None):
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--repeat", type=int, default=1, help="runs of each executor (best kept)")
     p.add_argument("--no-dask", action="store_true")
+    p.add_argument("--dask-profile", action="store_true",
+                   help="keep the Dask workers' statistical profiler on (the Dask default)")
     p.add_argument("--ceiling-child", nargs=2, help=argparse.SUPPRESS)
     p.add_argument("--no-ceiling", action="store_true",
                    help="skip the measurement of the machine's own parallel efficiency")
-    p.add_argument("--overhead-realisations", type=int, default=12,
+    p.add_argument("--overhead-realisations", type=int, default=6,
                    help="realisations of the study-overhead measurement (0: skip it)")
     args = p.parse_args(argv)
     if args.ceiling_child:
@@ -241,12 +260,18 @@ def main(argv=None):
     best, ref, same = {}, None, True
     cluster = client = None
     if not args.no_dask:
+        import dask
         import distributed
         t0 = time.perf_counter()
-        cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                           dashboard_address=None)
+        # the workers' statistical profiler (a stack sample every 10 ms) costs a few % of a
+        # worker's CPU with a compiled loop; docs/studies.md advises turning it off on study
+        # workers (DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False); --dask-profile keeps it
+        with dask.config.set({"distributed.worker.profile.enabled": args.dask_profile}):
+            cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1,
+                                               processes=True, dashboard_address=None)
         client = distributed.Client(cluster)
-        print(f"Dask LocalCluster started in {time.perf_counter() - t0:.1f} s (not timed)")
+        print(f"Dask LocalCluster started in {time.perf_counter() - t0:.1f} s (not timed); "
+              f"worker profiler {'on' if args.dask_profile else 'off'}")
     try:
         for k in range(args.repeat):
             print(f"run {k + 1} of {args.repeat}:")
