@@ -110,29 +110,36 @@ def _breakdown():
     q0 = static_equilibrium(s, (road, road), x0)
     model = exact.ExactModel.of(s)
     e = x_b + 0.4 * np.arange(16)
-    t_end = (road.end - x0) / V
-    pieces = exact._pieces(model, roads, V, x0, t_end, edges=e)
-    model.march(pieces, q0, n_segments=15)
-    t = time.perf_counter()
-    for _ in range(n):
-        pieces = exact._pieces(model, roads, V, x0, t_end, edges=e)
-    t_pieces = (time.perf_counter() - t) / n
-    t = time.perf_counter()
-    for _ in range(n):
-        model.march(pieces, q0, n_segments=15)
-    t_march = (time.perf_counter() - t) / n
-    t = time.perf_counter()
-    for _ in range(n):
-        crossing_rows(v, road, V, dt=1e-4, obstacle_start=x_b, method="exact")
-    t_rows = (time.perf_counter() - t) / n
-    print(f"one exact crossing (car, 60 km/h, {pieces[0].size} pieces; Taylor evaluations "
-          f"{int(model.last_counts.sum())}):")
+
+    def best(f, k=n):
+        f()
+        b = np.inf
+        for _ in range(5):
+            t0 = time.perf_counter()
+            for _ in range(k):
+                f()
+            b = min(b, (time.perf_counter() - t0) / k)
+        return b
+
+    t_rp = best(lambda: exact._RoadPieces(model, roads, x0, road.end, e), 10)
+    rp = exact._road_pieces(model, roads, x0, road.end, e)
+    pieces = rp.at_speed(model, V)
+    t_speed = best(lambda: rp.at_speed(model, V))
+    t_march = best(lambda: model.march(pieces, q0, n_segments=15))
+    t_rows = best(lambda: crossing_rows(v, road, V, dt=1e-4, obstacle_start=x_b,
+                                        method="exact"))
+    counts = model.last_counts
+    print(f"one exact crossing (car, 60 km/h, {pieces[0].size} pieces; polynomials: "
+          f"{int(counts[0])} partial pieces, {int(counts[1])} event searches, {int(counts[2])} "
+          f"extremes or D(%) crossings resolved):")
     print(f"  road synthesis (once per road, shared by 16 crossings) {1e3 * t_road:6.2f} ms")
+    print(f"  road pieces in distance (once per road and vehicle)    {1e3 * t_rp:6.2f} ms")
     print(f"  crossing_rows(method='exact')                         {1e3 * t_rows:6.2f} ms")
-    print(f"    of which pieces (compiled merge)                    {1e3 * t_pieces:6.2f} ms")
-    print(f"    of which compiled loop                              {1e3 * t_march:6.2f} ms")
-    print(f"    of which the rest (inputs, static equilibrium, rows) "
-          f"{1e3 * (t_rows - t_pieces - t_march):6.2f} ms")
+    print(f"    of which the pieces at this speed                   {1e3 * t_speed:6.2f} ms")
+    print(f"    of which compiled loop                              {1e3 * t_march:6.2f} ms "
+          f"({1e9 * t_march / pieces[0].size:.0f} ns per piece)")
+    print(f"    of which the rest (checks, row dictionaries)        "
+          f"{1e3 * (t_rows - t_speed - t_march):6.2f} ms")
 
 
 def _study(realisations, workers):
@@ -146,12 +153,53 @@ def _study(realisations, workers):
 
 
 def _memory_child(realisations, workers):
+    """One study run in this fresh process; prints the peak resident memory [MB] of this
+    process and of the study's worker processes as JSON.
+
+    The workers are forked by the pool's forkserver, so they are this process's grandchildren
+    and the forkserver, which outlives the study, is the one that waits for them:
+    ``getrusage(RUSAGE_CHILDREN)`` here does not see them (it is printed beside, as a check).
+    Their memory is sampled instead (psutil, every 20 ms, every descendant process).
+    """
     import resource
+    import threading
+
+    import psutil
+    me = psutil.Process()
+    peaks, depth, stop = {}, {}, threading.Event()
+
+    def sample():
+        while True:
+            try:
+                peaks[me.pid] = max(peaks.get(me.pid, 0), me.memory_info().rss)
+                for child in me.children(recursive=True):
+                    try:
+                        rss = child.memory_info().rss
+                        if child.pid not in depth:
+                            depth[child.pid] = 1 if child.ppid() == me.pid else 2
+                    except psutil.Error:        # ended meanwhile
+                        continue
+                    peaks[child.pid] = max(peaks.get(child.pid, 0), rss)
+            except psutil.Error:
+                pass
+            if stop.wait(0.02):
+                return
+
+    sampler = threading.Thread(target=sample, daemon=True)
+    sampler.start()
     n, rate, wall = _study(realisations, workers)
-    self_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    stop.set()
+    sampler.join()
+    workers_b = [peaks[p] for p, d in depth.items() if d == 2]   # forked by the forkserver
+    helpers_b = [peaks[p] for p, d in depth.items() if d == 1]   # forkserver, resource tracker
     kids_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    print(json.dumps({"n": n, "rate": rate, "self_mb": self_kb / 1024,
-                      "workers_mb": kids_kb / 1024}))
+    print(json.dumps({"n": n, "rate": rate, "self_mb": peaks.get(me.pid, 0) / 2**20,
+                      "self_rusage_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+                      / 1024,
+                      "workers_mb": max(workers_b, default=0) / 2**20,
+                      "n_workers": len(workers_b),
+                      "helpers_mb": max(helpers_b, default=0) / 2**20,
+                      "children_rusage_mb": kids_kb / 1024}))
 
 
 def main(argv=None):
@@ -185,7 +233,10 @@ def main(argv=None):
                                  check=True).stdout.strip().splitlines()[-1]
             m = json.loads(out)
             print(f"  peak RSS, {m['n']:6d} crossings: main {m['self_mb']:.0f} MB, largest "
-                  f"worker {m['workers_mb']:.0f} MB")
+                  f"of its {m['n_workers']} workers {m['workers_mb']:.0f} MB, forkserver "
+                  f"{m['helpers_mb']:.0f} MB (sampled every 20 ms; getrusage: main "
+                  f"{m['self_rusage_mb']:.0f} MB, children {m['children_rusage_mb']:.0f} MB, "
+                  f"which misses the workers)")
 
 
 if __name__ == "__main__":
