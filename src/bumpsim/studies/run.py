@@ -630,13 +630,14 @@ def _init_worker(main_pid):
     _warm_worker()
 
 
-def _windowed(pending, window, submit, completed):
+def _windowed(pending, window, submit, completed, live=()):
     """Submit at most ``window`` tasks at a time; yield them as they complete.
 
     ``pending`` is a list of chunks; ``submit(pending)`` takes the chunks of one task off its
     front and returns the task's future (so the task size may change as results come in).
+    ``live``: tasks already submitted.
     """
-    live = set()
+    live = set(live)
     while pending and len(live) < window:
         live.add(submit(pending))
     while live:
@@ -807,15 +808,20 @@ class Executor:
             return next(iter(done))
 
         try:
+            live = []
             if self.pool is None:
                 t0, ready = self._start_pool()
-                # while the pool starts (its server imports bumpsim and loads the kernels,
-                # then forks the workers), this process runs chunks itself
+                # the first tasks wait in the pool's queue, so that each worker starts on one
+                # the moment it is up; while the pool starts (its server imports bumpsim and
+                # loads the kernels, then forks the workers), this process runs chunks itself,
+                # from the other end of the list
+                while pending and len(live) < 2 * threads:
+                    live.append(submit(pending))
                 while pending and not all(f.done() for f in ready):
-                    self._run_here(study, pending.pop(0), on_result, encode)
+                    self._run_here(study, pending.pop(), on_result, encode)
                 wait(ready)
                 self.startup_seconds += time.perf_counter() - t0
-            for fut in _windowed(pending, 2 * threads, submit, completed):
+            for fut in _windowed(pending, 2 * threads, submit, completed, live):
                 results = fut.result()
                 self._account(results)
                 for res in results:
