@@ -189,7 +189,7 @@ def run_chunk(study: Study, chunk: Chunk) -> dict:
     t0 = time.perf_counter()
     rough = study.roughness[chunk.ir]
     obstacle = study.obstacles[chunk.io].label
-    records = []
+    columns = {}            # the rows as columns, in the order of their first row's keys
     series = {}
     kinds = sorted({two_track_vehicle(v) for v in study.vehicles})
     for r in range(chunk.r0, chunk.r1):
@@ -207,12 +207,16 @@ def run_chunk(study: Study, chunk: Chunk) -> dict:
                     comfort=study.comfort, method=study.method, **study.deficit)
                 n = crossing_index(study, iv, ispeed, chunk.ir, chunk.io, r)
                 for row in rows:
-                    records.append({"crossing": n, "vehicle": vehicle.name, "speed_kmh": v_kmh,
-                                    **extra, "roughness": rough, "obstacle": obstacle,
-                                    "realisation": r, "seed": seed, **row})
+                    record = {"crossing": n, "vehicle": vehicle.name, "speed_kmh": v_kmh,
+                              **extra, "roughness": rough, "obstacle": obstacle,
+                              "realisation": r, "seed": seed, **row}
+                    if not columns:
+                        columns = {k: [] for k in record}
+                    for k, v in record.items():
+                        columns[k].append(v)
                 if ts is not None:
                     series[n] = ts
-    rows = pd.DataFrame.from_records(records)
+    rows = pd.DataFrame(columns)
     return {"id": chunk.id, "rows": rows, "timeseries": series,
             "seconds": time.perf_counter() - t0}
 
