@@ -43,12 +43,13 @@ Before the executors, two measurements that put the efficiency in context:
   1 / N); ``--no-ceiling`` skips it.
 * **study overhead on one worker**: for the grid study of ``bench_metrics.py`` (car and truck,
   30-100 km/h, both paper roughness levels, 200 m roads; ``--overhead-realisations``
-  realisations, default 6) with ``method = "exact"`` and with Newmark at dt = 1 ms, the study
+  realisations, default 12) with ``method = "exact"`` and with Newmark at dt = 1 ms, the study
   run by ``run_study(workers=1, finish=False)`` (road synthesis, rows, Parquet, fsync'd chunk
   files and manifest: the execution phase) against ``crossing_rows`` alone called in this
   process for the same crossings (roads made beforehand, untimed), interleaved, best of 7
-  rounds; the ratio of the rates (goal >= 0.9), and the same per CPU second (less sensitive
-  to other processes; fsync waits not counted).
+  rounds; the ratio of the rates (goal >= 0.9), the same per CPU second (less sensitive to
+  other processes; fsync waits not counted), and the ratio against ``crossing_rows`` plus the
+  synthesis of the roads (once per road, as the study does), the work no study can avoid.
 """
 from __future__ import annotations
 
@@ -111,21 +112,32 @@ def overhead(realisations, rounds=7):
             finally:
                 shutil.rmtree(out, ignore_errors=True)
 
+        def roads_only():
+            for rough, k in roads:
+                study_road(study, rough, k, 0)
+
         calls()                                               # warm-up (numba cache)
-        wall = {"calls": 0.0, "study": 0.0}
+        wall = {"calls": 0.0, "study": 0.0, "roads": 0.0}
         cpu = {"calls": 0.0, "study": 0.0}
         for _ in range(rounds):
             t, c = time.perf_counter(), time.process_time()
             calls()
             wall["calls"] = max(wall["calls"], study.n_crossings / (time.perf_counter() - t))
             cpu["calls"] = max(cpu["calls"], study.n_crossings / (time.process_time() - c))
+            t = time.perf_counter()
+            roads_only()
+            wall["roads"] = max(wall["roads"], study.n_crossings / (time.perf_counter() - t))
             rate, c = whole()
             wall["study"] = max(wall["study"], rate)
             cpu["study"] = max(cpu["study"], study.n_crossings / c)
+        # crossing_rows and the road synthesis, the work a study cannot avoid [crossings/s]
+        work = 1.0 / (1.0 / wall["calls"] + 1.0 / wall["roads"])
         print(f"  {method:8s}: crossing_rows alone {wall['calls']:7.1f} crossings/s, study on "
               f"1 worker {wall['study']:7.1f} crossings/s: ratio "
               f"{wall['study'] / wall['calls']:.3f} (goal >= 0.9); per CPU second "
-              f"{cpu['study'] / cpu['calls']:.3f} (fsync waits not counted); load "
+              f"{cpu['study'] / cpu['calls']:.3f} (fsync waits not counted); against "
+              f"crossing_rows and the roads' synthesis ({len(roads)} roads, one per "
+              f"{study.n_crossings // len(roads)} crossings) {wall['study'] / work:.3f}; load "
               f"{os.getloadavg()[0]:.1f}")
 
 
@@ -229,7 +241,7 @@ def main(argv=None):
     p.add_argument("--ceiling-child", nargs=2, help=argparse.SUPPRESS)
     p.add_argument("--no-ceiling", action="store_true",
                    help="skip the measurement of the machine's own parallel efficiency")
-    p.add_argument("--overhead-realisations", type=int, default=6,
+    p.add_argument("--overhead-realisations", type=int, default=12,
                    help="realisations of the study-overhead measurement (0: skip it)")
     args = p.parse_args(argv)
     if args.ceiling_child:
