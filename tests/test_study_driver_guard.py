@@ -65,8 +65,8 @@ def test_full_car_costs_more_per_step():
     half = bumpsim.vehicle_preset("passenger-car")
     full = bumpsim.full_car(half, Tf=1.5, Tr=1.5, Jx=450.0)
     assert guard.size_factor(half.system()) == 1.0 and guard.time_factor(half.system()) == 1.0
-    # arrays per step: 8 + 24 n_dof + 26 n_tyres bytes, 7 coordinates and 4 tyres
-    assert guard.size_factor(full.system()) == pytest.approx((8 + 168 + 104) / (8 + 96 + 52))
+    # arrays per step: 8 + 24 n_dof + 11 n_tyres bytes, 7 coordinates and 4 tyres
+    assert guard.size_factor(full.system()) == pytest.approx((8 + 168 + 44) / (8 + 96 + 22))
     a = guard.crossing_estimate(197.0, 10.0, 1e-4, 1e-3, system=half.system())
     b = guard.crossing_estimate(197.0, 10.0, 1e-4, 1e-3, system=full.system())
     assert b.steps == a.steps and b.memory > a.memory and b.seconds > a.seconds

@@ -12,14 +12,15 @@ Some limits hold even with ``force`` (:data:`HARD_MAX_CHUNKS` chunk files in one
 :data:`HARD_MAX_STEPS` steps in one crossing): no machine finishes such a run.
 
 The coefficients are measured (``docs/reliability.md``, 2-core machine, bumpsim 0.1): a
-crossing holds about 320 bytes per integration step at full resolution (time, states, forces,
-events; plots add about 130) over a fixed 200 MB (interpreter, numba, numpy, pandas); a step
-takes about 3.5 us in ``simulate`` (2.6 us at the study step of 1 ms, road synthesis included);
-the estimate is within 30 % of the measured peak for crossings of 0.1 to 6 million steps
-(below it for the smallest, where the fixed part dominates).
+crossing holds about 260 bytes per integration step at full resolution (time, states, forces,
+events; plots add about 130; 320 before the kernel stopped writing the road, contact and switch
+flags of every row, which are derived when read) over a fixed 200 MB (interpreter, numba,
+numpy, pandas); a step takes about 3.5 us in ``simulate`` (2.6 us at the study step of 1 ms,
+road synthesis included); the estimate is within 30 % of the measured peak for crossings of 0.1
+to 6 million steps (below it for the smallest, where the fixed part dominates).
 
 Other vehicles scale these half-car coefficients by the size of their arrays per step
-(:func:`size_factor`: full car 1.79, measured 1.77) and the work of their kernel per step
+(:func:`size_factor`: full car 1.75, measured 1.77) and the work of their kernel per step
 (:func:`time_factor`: full car 1.93, measured 2.2); a crossing under a driver's speed profile
 takes its steps from its travel time (:func:`travel_time`, the slow stretch at the bump
 included), not from ``length / V`` (``benchmarks/bench_guard.py``).
@@ -61,7 +62,7 @@ SHOW_ESTIMATE_SECONDS = 3.0
 
 # measured coefficients (module docstring)
 BASE_MEMORY = 200e6          # [bytes] interpreter, numba, numpy, pandas, the kernel
-STEP_MEMORY = 320.0          # [bytes / step] full-resolution arrays of one crossing
+STEP_MEMORY = 260.0          # [bytes / step] full-resolution arrays of one crossing
 PLOT_STEP_MEMORY = 130.0     # [bytes / step] more when the plots are drawn
 OUTPUT_ROW_MEMORY = 250.0    # [bytes / row] the thinned time series, as a table and as text
 OUTPUT_ROW_DISK = 160.0      # [bytes / row] timeseries.csv
@@ -234,15 +235,15 @@ _REFERENCE_SIZE = (4, 2)
 
 def _step_bytes(n_dof, n_tyres) -> float:
     """Bytes of the full-resolution arrays of one step: the instant, ``q, q', q''``
-    (8 bytes each per coordinate), and per tyre its force, road, slope, contact and switch
-    records."""
-    return 8.0 + 24.0 * n_dof + 26.0 * n_tyres
+    (8 bytes each per coordinate), and per tyre its force and its contact and switch flags
+    (derived when read; the road under the tyre is computed for the rows asked for)."""
+    return 8.0 + 24.0 * n_dof + 11.0 * n_tyres
 
 
 def size_factor(system=None) -> float:
     """Memory per step of a vehicle relative to the half car of the measured coefficients
     (:data:`STEP_MEMORY`): the ratio of their full-resolution array sizes (full car, 7
-    coordinates and 4 tyres: 1.76; measured 1.6, ``benchmarks/bench_guard.py``)."""
+    coordinates and 4 tyres: 1.75; measured 1.6, ``benchmarks/bench_guard.py``)."""
     if system is None:
         return 1.0
     return _step_bytes(system.n_dof, len(system.tyres)) / _step_bytes(*_REFERENCE_SIZE)

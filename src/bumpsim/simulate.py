@@ -110,8 +110,8 @@ def simulate(vehicle: Vehicle, profile: Profile, speed: float, *, dt: float = 1e
     Returns
     -------
     CrossingResult
-        The whole crossing in memory: about 320 bytes per step for the half car (a 20 km
-        crossing at 60 km/h with dt = 1e-4 s holds 12 million steps, about 4 GB). For long
+        The whole crossing in memory: about 260 bytes per step for the half car (a 20 km
+        crossing at 60 km/h with dt = 1e-4 s holds 12 million steps, about 3 GB). For long
         roads, :func:`bumpsim.output.simulate_to` integrates in chunks and writes the result
         folder in bounded memory; :func:`bumpsim.stream.stream_crossing` gives the results
         without the full histories.

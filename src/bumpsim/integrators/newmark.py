@@ -83,7 +83,7 @@ _JIT_INLINE = dict(_JIT, inline="always")
 
 
 # ----------------------------------------------------------------------------- small algebra
-@njit(**_JIT)
+@njit(**_JIT_INLINE)
 def _solve(W, n, out):
     """Solve the ``n x n`` system held in the augmented matrix ``W[:n, :n+1]`` (destroyed) into
     ``out``, by Gaussian elimination with partial pivoting."""
@@ -334,10 +334,9 @@ def _step(u, v, a, h, F1, Mm, mdiag, Kc, Cc, Sinv, s, regular, beta, gamma,
         vn[i] = v[i] + h * ((1.0 - gamma) * a[i] + gamma * an[i])
 
 
-@njit(**_JIT)
-def _equilibrium_acc(u, v, F, Mm, mdiag, Kc, Cc, s, a, r, tmp, W):
+@njit(**_JIT_INLINE)
+def _equilibrium_acc(u, v, F, Mm, mdiag, Kc, Cc, s, a, r, tmp, W, n):
     """``a = M^-1 (F - C(c) v - K(c) u)`` [m/s^2, rad/s^2]."""
-    n = u.shape[0]
     _mv(Cc, s, v, r, n)
     _mv(Kc, s, u, tmp, n)
     if mdiag:
@@ -445,7 +444,7 @@ def _triggers(nt, ne, c, armed, st, dm, u, v, Z, S, vel, tdof, Kt, Ct, Fst, eg, 
     return anyt
 
 
-@njit(**_JIT)
+@njit(**_JIT_INLINE)
 def _roads_at(t, const, x0, V, kt, kx, kv, kk, ka, kp, rx, rz, rs, rlo, rhi, toff, kidx, Z, S):
     """Road elevation and slope under every tyre at ``t``; returns ``(vel, acc)``."""
     xf, vel, acc = _kin(t, const, x0, V, kt, kx, kv, kk, ka, kp)
@@ -526,6 +525,21 @@ def _grid_at(t_grid, grid, k, dt):
 
 
 @njit(**_JIT_INLINE)
+def _pieces_ahead(nk, tklo, tkhi, rlo, rz, rs, rx, split, on_piece, pz, ps, px):
+    """The road piece each tyre is on until its next sample (steps split at the samples):
+    start elevation ``pz`` [m], slope ``ps`` [-] and start ``px`` [m]; ``on_piece`` False where
+    the tyre is before its road's first sample or past its last (the general rule then)."""
+    for i in range(on_piece.shape[0]):
+        j = nk[i]
+        on_piece[i] = split and tklo[i] < j < tkhi[i]
+        if on_piece[i]:
+            r = rlo[i] + (j - tklo[i]) - 1
+            pz[i] = rz[r]
+            ps[i] = rs[r]
+            px[i] = rx[r]
+
+
+@njit(**_JIT_INLINE)
 def _next_kink(tk, nk, tkhi, split):
     """Earliest kink instant still ahead [s] over all kink lists (inf when none is left or the
     steps are not split at the samples)."""
@@ -550,7 +564,8 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
     room).
 
     The loop resumes where the previous call ended: the state lives in the workspace
-    (``fw``: displacements, rates, accelerations and scratch; ``rw2``: road under the tyres;
+    (``fw``: displacements, rates, accelerations and scratch; ``rw2``: road under the tyres
+    and the piece each is on;
     ``iw``: road pieces, next kinks, speed piece and cache slot; ``bw``: contact, armed,
     kink and trigger flags; ``st``, ``dm``: stop and damper states). With ``first`` set the
     workspace holds ``q0`` in ``fw[0]``, the start stop states in ``st`` and the start speed
@@ -587,6 +602,9 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
     S = rw2[1]
     Za = rw2[2]
     Sa = rw2[3]
+    pz = rw2[4]                                 # the piece under each tyre until its next
+    ps = rw2[5]                                 # sample: start elevation, slope, start
+    px = rw2[6]
     kidx = iw[0, :nt]
     nk = iw[1]                                  # next kink strictly ahead, per list
     ks = iw[2]                                  # [speed piece, cache slot]
@@ -594,6 +612,7 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
     armed = bw[1, :nt]
     kink = bw[2, :nt + 1]
     trig = bw[3, :nevf]
+    on_piece = bw[4, :nt]                       # whether pz, ps, px hold the piece
     nev = 0
     m = 0
     vel = V
@@ -615,9 +634,9 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
         vel, acc = _roads_at(t_first, const, x0, V, kt, kx, kv, kk, ka, kp, rx, rz, rs, rlo,
                              rhi, toff, kidx, Z, S)
         _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n, nt)
-        _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W)
-        _row(0, t_first, u, v, a, Z, S, vel, c, st, tdof, Kt, Ct, Fst, T, Q,
-             QD, QDD, FC, ES, n)
+        _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W, n)
+        _row(0, t_first, u, v, a, Z, S, vel, c, st, tdof, Kt, Ct, Fst, T, Q, QD, QDD, FC, ES,
+             n)
         m = 1
         for i in range(nt + 1):
             j = tklo[i]
@@ -629,6 +648,7 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
         sidx = ks[1]
     n_grid = t_grid.shape[0] if t_grid.shape[0] > 0 else grid[3]
     t_next = _next_kink(tk, nk, tkhi, split)
+    _pieces_ahead(nk, tklo, tkhi, rlo, rz, rs, rx, split, on_piece, pz, ps, px)
     swapped = False
     step = 1
     while step < n_grid:
@@ -646,11 +666,9 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                 # with steps split at the samples, the piece under a tyre is the one before
                 # its next sample: no search (the road ends fall back to the general rule)
                 # (``kidx``, a search hint only, is left as it was)
-                j = nk[i]
-                if split and tklo[i] < j < tkhi[i]:
-                    r = rlo[i] + (j - tklo[i]) - 1
-                    S[i] = rs[r]
-                    Z[i] = rz[r] + rs[r] * (xf - toff[i] - rx[r])
+                if on_piece[i]:
+                    S[i] = ps[i]
+                    Z[i] = pz[i] + ps[i] * (xf - toff[i] - px[i])
                 else:
                     Z[i], S[i], kidx[i] = _road(rx, rz, rs, rlo[i], rhi[i], xf - toff[i],
                                                 kidx[i])
@@ -762,11 +780,11 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                 sidx = _state_index(c, st, dm, Mm, Kb, Cb, tdof, Kt, Ct, eg, ecb, ekb, ecr,
                                     ekr, edc, dt, beta, gamma, keys, Kc, Cc, Sinv, Fk, meta, W, col)
                 _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Za, Sa, vel, acc, b, F1, n, nt)
-                _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W)
+                _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W, n)
                 if nev >= cap:
                     return m, nev + 1          # out of room: the caller retries
-                _row(m, te, u, v, a, Za, Sa, vel, c, st, tdof, Kt, Ct, Fst, T, Q,
-             QD, QDD, FC, ES, n)
+                _row(m, te, u, v, a, Za, Sa, vel, c, st, tdof, Kt, Ct, Fst, T, Q, QD, QDD, FC,
+                     ES, n)
                 ev_item[nev] = ev
                 ev_kind[nev] = kind
                 ev_row[nev] = m
@@ -800,7 +818,7 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                         r = rlo[i] + j - 1
                         S[i] = rs[r] if j - 1 < rhi[i] - rlo[i] - 1 else 0.0
                 _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n, nt)
-                _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W)
+                _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W, n)
             # re-contact is armed once the airborne tyre is clear of the road (delta <= 0)
             for i in range(nt):
                 if not c[i] and not armed[i]:
@@ -809,11 +827,12 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                     armed[i] = Fst[i] / Kt[i] + Zq - u[tdof[i]] <= 0.0
             if t0 >= t_final:
                 break
-        _row(m, t_final, u, v, a, Z, S, vel, c, st, tdof, Kt, Ct, Fst, T, Q,
-             QD, QDD, FC, ES, n)
+        _row(m, t_final, u, v, a, Z, S, vel, c, st, tdof, Kt, Ct, Fst, T, Q, QD, QDD, FC, ES,
+             n)
         m += 1
         step += 1
         t_next = _next_kink(tk, nk, tkhi, split)
+        _pieces_ahead(nk, tklo, tkhi, rlo, rz, rs, rx, split, on_piece, pz, ps, px)
     if swapped:
         # the state is carried to the next call in fw[0:3]
         for i in range(n):
@@ -1176,8 +1195,8 @@ class NewmarkRun:
                       np.zeros((CACHE_SIZE, n, n)), np.zeros((CACHE_SIZE, n, n)),  # K(c), C(c)
                       np.zeros((CACHE_SIZE, n, n)), np.zeros((CACHE_SIZE, n)),     # S^-1, F(c)
                       np.zeros(2, dtype=np.int64),                                 # slots
-                      fw, np.zeros((n, n + 1)), np.zeros((4, nt)), iw,
-                      np.zeros((4, max(nt + 1, nevf)), dtype=np.bool_), st0,
+                      fw, np.zeros((n, n + 1)), np.zeros((7, nt)), iw,
+                      np.zeros((5, max(nt + 1, nevf)), dtype=np.bool_), st0,
                       np.zeros(ne, dtype=np.int64), np.zeros(nevf)]
         self._first = True
         self.t = None
