@@ -15,14 +15,16 @@ PLUGIN_NAME = "bumpsim-warm-up"
 
 
 def load_kernels() -> None:
-    """Load the compiled kernels (numba cache) in this process: one short crossing."""
+    """Load the compiled kernels (numba cache) in this process: one short crossing with each
+    integrator."""
     from ..road import roughness_profile
     from ..road.obstacles import obstacle_preset
     from ..vehicles import vehicle_preset
     from .crossing import crossing_rows
     road = roughness_profile("none", 0, 12.0, 0.05).add(obstacle_preset("paper", 5.0))
-    crossing_rows(vehicle_preset("passenger-car"), road, 10.0, dt=1e-3, obstacle_start=5.0,
-                  covered_length=1.2)
+    for method in ("newmark", "exact"):
+        crossing_rows(vehicle_preset("passenger-car"), road, 10.0, dt=1e-3, obstacle_start=5.0,
+                      covered_length=1.2, method=method)
 
 
 def warm() -> bool:
