@@ -240,3 +240,23 @@ def test_a_speed_slow_enough_to_split_pieces_takes_the_time_pieces():
     Fst = np.array([t.static_load for t in s_.tyres])
     np.testing.assert_allclose(a.D_percent, b.D_percent, rtol=0, atol=1e-7)
     np.testing.assert_allclose(a.max_force, b.max_force, rtol=0, atol=1e-9 * Fst.max())
+
+
+def test_kept_set_ups_and_road_pieces_never_serve_another_road(monkeypatch):
+    # the set-up and the road pieces are kept by identity of the vehicle and the road: rows
+    # of road A, then B, then A again equal those computed with nothing kept
+    import bumpsim.studies.crossing as crossing_module
+    a, b = road(seed=21), road(seed=22)
+
+    def rows(prof, kmh):
+        return crossing_rows(TRUCK, prof, kmh / 3.6, dt=1e-4, obstacle_start=X_B,
+                             method="exact")[0]
+
+    kept = [rows(a, 50), rows(b, 50), rows(a, 70), rows(b, 70)]
+    fresh = []
+    for prof, kmh in ((a, 50), (b, 50), (a, 70), (b, 70)):
+        crossing_module._SETUPS.clear()
+        exact.ExactModel.of(TRUCK.system())._road_pieces.clear()
+        fresh.append(rows(prof, kmh))
+    assert kept == fresh
+    assert kept[0] != kept[1]                    # the two roads differ

@@ -168,7 +168,8 @@ class _ExactSetup:
     def __init__(self, vehicle, profile, obstacle_start, segment_length, covered_length,
                  contact):
         from ..simulate import static_equilibrium, tyre_roads, vehicle_profile
-        self.vehicle, self.given = vehicle, profile     # held: the key is their identity
+        # held: the key is their identity (and the contact model's, if not a name)
+        self.vehicle, self.given, self.contact = vehicle, profile, contact
         profile = vehicle_profile(vehicle, profile)
         self.profile = profile
         self.system = system = vehicle.system()
@@ -197,7 +198,8 @@ def _exact_setup(vehicle, profile, speed, obstacle_start, segment_length, covere
     key = (id(vehicle), id(profile), float(obstacle_start), segment_length, covered_length,
            contact if isinstance(contact, str) else id(contact))
     hit = _SETUPS.get(key)
-    if hit is not None and hit.vehicle is vehicle and hit.given is profile:
+    if (hit is not None and hit.vehicle is vehicle and hit.given is profile
+            and (isinstance(contact, str) or hit.contact is contact)):
         _SETUPS.move_to_end(key)
         return hit
     from ..simulate import check_inputs
