@@ -445,10 +445,11 @@ class _RoadPieces:
         # lengths in time quanta: a length's x quantum over V (H_QUANTUM in m and in s)
         qt = np.floor(self.qx / V + 0.5).astype(np.int64)
         local = model.length_map(qt, self.counts)
+        # per group (the last entry: pieces beyond the table) the cache index and the length
         lidx = np.append(local, -1)[self.loc]
-        hq = self.hx / V
-        cached = lidx >= 0
-        hq[cached] = qt[self.loc[cached]] * H_QUANTUM
+        hq = np.append(qt * H_QUANTUM, 0.0)[self.loc]
+        taylor = np.flatnonzero(lidx < 0)          # exact lengths where no propagator is kept
+        hq[taylor] = self.hx[taylor] / V
         return (hq, lidx, self.Zs, self.Sl, self.sid, self.grid_end, self.xb / V, self.RZ,
                 self.RS, float(V))
 
