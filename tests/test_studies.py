@@ -356,6 +356,26 @@ def test_outputs_are_those_of_the_whole_table_read_chunk_by_chunk(serial_rows, t
     assert not list(tmp_path.glob(".*.tmp"))               # the parts are removed
 
 
+def test_row_batches_join_chunks_of_different_schemas(tmp_path, monkeypatch):
+    # chunks whose columns differ in type (a column of integers in one, of floats in the
+    # other) are joined as pandas joins them
+    import bumpsim.studies.run as run_module
+    a = pd.DataFrame({"crossing": [2, 0], "x": [1, 2]})
+    b = pd.DataFrame({"crossing": [1, 3], "x": [0.5, 1.5]})
+    files = []
+    for k, df in enumerate((a, b)):
+        files.append(tmp_path / f"chunk-{k}.parquet")
+        df.to_parquet(files[-1], index=False)
+    (rows, whole), = run_module._row_batches(files)
+    assert whole
+    pd.testing.assert_frame_equal(rows, run_module._in_order(pd.concat([a, b],
+                                                                       ignore_index=True)))
+    monkeypatch.setattr(run_module, "ROW_BATCH", 1)
+    got = list(run_module._row_batches(files))
+    assert [w for _, w in got] == [False, False]
+    assert [r.crossing.tolist() for r, _ in got] == [[0, 2], [1, 3]]
+
+
 # ----------------------------------------------------------------------------- critical speed
 def test_critical_speed_on_a_flat_road_lies_in_the_bracket_of_a_dense_sweep():
     car = bumpsim.vehicle_preset("passenger-car")

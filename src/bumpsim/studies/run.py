@@ -265,10 +265,15 @@ def finished_chunks(out) -> set:
 
 def _read_parquet(path):
     """A Parquet file as a DataFrame; an unreadable file raises InputError naming it."""
+    return _read_table(path).to_pandas()
+
+
+def _read_table(path):
+    """A Parquet file as a pyarrow Table; an unreadable file raises InputError naming it."""
     import pyarrow as pa
     import pyarrow.parquet as pq
     try:
-        return pq.read_table(path).to_pandas()
+        return pq.read_table(path)
     except (OSError, pa.ArrowException, ValueError) as exc:
         raise InputError(f"{path} is unreadable ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
 
@@ -1304,16 +1309,26 @@ table): bounded memory, and per-call costs paid once per batch, not once per chu
 def _row_batches(files):
     """The rows of the chunk files in study order, in batches of about ROW_BATCH rows (whole
     chunks; the crossings of a (vehicle, speed) pair increase from batch to batch, as they do
-    from chunk to chunk)."""
+    from chunk to chunk), each with whether it is all the rows."""
+    import pyarrow as pa
+
+    def frame(tables):
+        # one conversion per batch (tables of the same study share their schema)
+        try:
+            table = pa.concat_tables(tables)
+        except pa.ArrowInvalid:
+            return pd.concat([t.to_pandas() for t in tables], ignore_index=True)
+        return table.to_pandas()
+
     buf, n = [], 0
-    for path in files:
-        buf.append(_read_parquet(path))
-        n += len(buf[-1])
-        if n >= ROW_BATCH:
-            yield _in_order(pd.concat(buf, ignore_index=True))
+    for k, path in enumerate(files):
+        buf.append(_read_table(path))
+        n += buf[-1].num_rows
+        if n >= ROW_BATCH and k + 1 < len(files):
+            yield _in_order(frame(buf)), False
             buf, n = [], 0
     if buf:
-        yield _in_order(pd.concat(buf, ignore_index=True))
+        yield _in_order(frame(buf)), len(buf) == len(files)
 
 
 def _stream_rows(out, study: Study, files):
@@ -1341,7 +1356,7 @@ def _stream_rows(out, study: Study, files):
             hi = min(lo + ROW_PARTS_OPEN, n_pairs)
             handles = {g: open(parts[g], "w", newline="") for g in range(lo, hi)}
             try:
-                for rows in _row_batches(files):
+                for rows, whole in _row_batches(files):
                     if lo == 0:
                         if _has_non_finite(rows):
                             return None
@@ -1350,6 +1365,12 @@ def _stream_rows(out, study: Study, files):
                         sums.add(rows)
                         if header is None:
                             header = csv_safe_frame(rows.iloc[:0]).to_csv(index=False)
+                    if whole and hi == n_pairs and lo == 0:
+                        # all the rows in one pass: in crossing order they are in study
+                        # order already, so they go to the first part in one piece
+                        csv_safe_frame(rows).to_csv(handles[0], index=False, header=False,
+                                                    float_format="%.10g")
+                        continue
                     pair = rows["crossing"].to_numpy() // stride
                     keep = (pair >= lo) & (pair < hi)
                     if not keep.any():
