@@ -416,6 +416,14 @@ class CrossingResult:
         enveloping contact model)."""
         return self._raw.road
 
+    def _road_rows(self, rows) -> np.ndarray:
+        """Road elevation under each tyre [m] at the full-resolution rows ``rows`` (indices or
+        a slice), computed for those rows only when the integrator derives the road on
+        demand."""
+        raw = self._raw
+        own = getattr(raw, "road_rows", None)
+        return own(rows) if own is not None else raw.road[rows]
+
     @property
     def road_rate(self) -> np.ndarray:
         """Road vertical rate ``dZ/dt = v dZ/dx`` under each tyre [m/s], shape (n, n_tyres)."""
@@ -471,7 +479,7 @@ class CrossingResult:
         sl = node_span(x, xlim)
         dof = self.system.tyres[tyre].dof
         return {"x": x[sl], "force": self.forces[sl, tyre],
-                "road": self._raw.road_rows(sl)[:, tyre],
+                "road": self._road_rows(sl)[:, tyre],
                 "wheel": self.q[sl, dof]}
 
     def force_envelope(self, tyre, bins=None):
@@ -497,7 +505,7 @@ class CrossingResult:
 
             def gap(i0, i1, i=i, ty=ty):
                 return -metrics.tyre_compression(ty.static_load, ty.stiffness,
-                                                 self._raw.road_rows(slice(i0, i1))[:, i],
+                                                 self._road_rows(slice(i0, i1))[:, i],
                                                  self.q[i0:i1, ty.dof])
             rows += metrics.liftoff_intervals(
                 ty.name, raw.event_t[sel], raw.event_kind[sel], self.t, gap, self.t_end,
@@ -724,7 +732,7 @@ class CrossingResult:
         if on_nodes:
             d = {"t": times, "q": self.q[idx], "contact": self.contact[idx],
                  "force": self.forces[idx], "x": self.x_axles[idx],
-                 "road": self._raw.road_rows(idx), "stop": self._raw.stop[idx]}
+                 "road": self._road_rows(idx), "stop": self._raw.stop[idx]}
         else:
             d = self.sample(times)
         cols = self._column_sources()
