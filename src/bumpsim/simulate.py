@@ -29,9 +29,10 @@ TIMESERIES_COLUMNS = ["time_s", "x_front_m", "x_rear_m", "road_front_m", "road_r
                       "force_rear_N", "contact_front", "contact_rear"]
 
 
-def check_inputs(vehicle, profile, speed, dt=1e-4, output_dt=1e-3, beta=0.25, gamma=0.5):
+def check_inputs(vehicle, profile, speed, dt=1e-4, output_dt=1e-3, beta=0.25, gamma=0.5, *,
+                 system=None):
     """Validate the arguments of :func:`simulate`; return ``(speed, dt, output_dt, beta, gamma)``
-    as floats.
+    as floats. ``system``: ``vehicle.system()`` when the caller has it already.
 
     Raises
     ------
@@ -55,7 +56,7 @@ def check_inputs(vehicle, profile, speed, dt=1e-4, output_dt=1e-3, beta=0.25, ga
         raise InputError(f"speed {V * 3.6:g} km/h is beyond any road vehicle (at most "
                          f"{MAX_SPEED * 3.6:g} km/h)")
     output_dt = positive("output step", output_dt, "s")
-    wheelbase = vehicle.system().wheelbase
+    wheelbase = (vehicle.system() if system is None else system).wheelbase
     if profile.end - profile.start <= wheelbase:
         raise InputError(f"the profile ({profile.end - profile.start:g} m) is not longer than the wheelbase "
                          f"({wheelbase:g} m)")
@@ -188,9 +189,11 @@ def prepare_run(vehicle, profile, speed, *, dt=1e-4, output_dt=1e-3, beta=0.25, 
     """
     lateral_offset = _offset(lateral_offset)
     profile = vehicle_profile(vehicle, profile, lateral_offset)
-    V, dt, output_dt, beta, gamma = check_inputs(vehicle, profile, speed, dt, output_dt, beta,
-                                                 gamma)
+    if not callable(getattr(vehicle, "system", None)):
+        check_inputs(vehicle, profile, speed)         # the one-line refusal
     system = vehicle.system()
+    V, dt, output_dt, beta, gamma = check_inputs(vehicle, profile, speed, dt, output_dt, beta,
+                                                 gamma, system=system)
     L = system.wheelbase
     x0 = profile.start + L if x_start is None else float(x_start)
     x1 = profile.end if x_end is None else float(x_end)
