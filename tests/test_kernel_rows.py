@@ -129,8 +129,12 @@ def test_regular_grid_integrates_as_its_array():
     run, nr = _run(CAR, 90 / 3.6)
     a = nr.advance(RegularGrid(run.t_end, run.dt))
     b = _run(CAR, 90 / 3.6)[1].advance(time_grid(run.t_end, run.dt))
+    # no room for the switches: the first call starts again from a new initial workspace
+    c = _run(CAR, 90 / 3.6)[1].advance(RegularGrid(run.t_end, run.dt), event_capacity=1)
+    assert a.event_row.size > 1
     for f in ("t", "q", "qdot", "qddot", "force", "road", "slope", "contact", "is_switch",
               "event_row", "event_kind"):
         assert np.array_equal(getattr(a, f), getattr(b, f)), f
+        assert np.array_equal(getattr(a, f), getattr(c, f)), f
     with pytest.raises(ValueError, match="one call"):
         nr.advance(RegularGrid(run.t_end, run.dt))

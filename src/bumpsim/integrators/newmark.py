@@ -1186,21 +1186,29 @@ class NewmarkRun:
         st0 = np.zeros(ne, dtype=np.int64)
         st0[(ekb > 0) & (s0 > ecb)] = 1          # stop states at the start (free at static
         st0[(ekr > 0) & (s0 < -ecr)] = -1        # equilibrium, unless the start is deflected)
+        self._start = (q0, st0, kp0)
+        self._work = self._initial_workspace()
+        self._first = True
+        self.t = None
+        """Instant [s] the run has reached (None before the first call)."""
+
+    def _initial_workspace(self) -> list:
+        """The workspace at t = 0: the state carried from one call to the next, scratch, and
+        the cache of switch states."""
+        q0, st0, kp0 = self._start
+        n, nt, ne = self.n_dof, self.n_tyres, self.n_elements
         nevf = nt + 3 * ne
         fw = np.zeros((14, n))
         fw[0] = q0
         iw = np.zeros((3, nt + 1), dtype=np.int64)
         iw[2, 0] = kp0
-        self._work = [np.full(CACHE_SIZE, -1, dtype=np.int64),          # keys
-                      np.zeros((CACHE_SIZE, n, n)), np.zeros((CACHE_SIZE, n, n)),  # K(c), C(c)
-                      np.zeros((CACHE_SIZE, n, n)), np.zeros((CACHE_SIZE, n)),     # S^-1, F(c)
-                      np.zeros(2, dtype=np.int64),                                 # slots
-                      fw, np.zeros((n, n + 1)), np.zeros((7, nt)), iw,
-                      np.zeros((5, max(nt + 1, nevf)), dtype=np.bool_), st0,
-                      np.zeros(ne, dtype=np.int64), np.zeros(nevf)]
-        self._first = True
-        self.t = None
-        """Instant [s] the run has reached (None before the first call)."""
+        return [np.full(CACHE_SIZE, -1, dtype=np.int64),                  # keys
+                np.zeros((CACHE_SIZE, n, n)), np.zeros((CACHE_SIZE, n, n)),  # K(c), C(c)
+                np.zeros((CACHE_SIZE, n, n)), np.zeros((CACHE_SIZE, n)),     # S^-1, F(c)
+                np.zeros(2, dtype=np.int64),                                 # slots
+                fw, np.zeros((n, n + 1)), np.zeros((7, nt)), iw,
+                np.zeros((5, max(nt + 1, nevf)), dtype=np.bool_), st0.copy(),
+                np.zeros(ne, dtype=np.int64), np.zeros(nevf)]
 
     def advance(self, t_grid, event_capacity=256) -> KernelOutput:
         """Integrate over the grid instants ``t_grid`` [s] and return their rows.
@@ -1229,7 +1237,9 @@ class NewmarkRun:
             n_rows, t_last = t_grid.shape[0], float(t_grid[-1])
         n, nt, ne = self.n_dof, self.n_tyres, self.n_elements
         dt, beta, gamma = self._numerics
-        saved = [w.copy() for w in self._work]
+        # the workspace at the call's start, to start again if the switches overflow their
+        # room (the first call's is the initial workspace, built again then)
+        saved = None if self._first else [w.copy() for w in self._work]
         # contact flags at the call's start (every tyre in contact at t = 0)
         c0 = np.ones(nt, dtype=np.int8) if self._first else saved[10][0, :nt].astype(np.int8)
         cap = int(event_capacity)
@@ -1245,8 +1255,11 @@ class NewmarkRun:
                              (0,) * nt)
             if nev <= cap:
                 break
-            for w, s in zip(self._work, saved):     # out of room: from the call's start again
-                w[...] = s
+            if saved is None:                       # out of room: from the call's start again
+                self._work = self._initial_workspace()
+            else:
+                for w, s in zip(self._work, saved):
+                    w[...] = s
             cap *= 4
         self._first = False
         self.t = t_last
