@@ -45,7 +45,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
+from numba.np.arrayobj import make_array, populate_array
 
 from .._checks import RegularGrid
 
@@ -77,9 +80,29 @@ CACHE_SIZE = 64
 # off), which otherwise costs an atomic increment and decrement for every array passed to an
 # inner function, several times per step: about 3/4 of the step time of a 4-DOF system. The
 # inlined step functions take the number of coordinates ``n`` as an argument, a compile-time
-# constant in the kernel (see ``tag`` in :func:`_kernel`).
+# constant in the kernel (see ``tag`` in :func:`_kernel`). The regular steps' own scratch
+# vectors (load, residual, increment, road under the tyres) are on the kernel's stack
+# (:func:`_scratch`): they alias no array handed in, so the compiler keeps them in registers
+# (a fifth of the kernel's time went into storing and reloading them).
 _JIT = dict(cache=True, error_model="numpy", _nrt=False)
 _JIT_INLINE = dict(_JIT, inline="always")
+
+
+@intrinsic
+def _scratch(typingctx, tag):
+    """A scratch vector of ``len(tag)`` floats on the kernel's stack: it aliases nothing, so
+    the compiler keeps it in registers."""
+    n = len(tag)
+    aty = types.Array(types.float64, 1, "C")
+
+    def codegen(context, builder, sig, args):
+        ptr = cgutils.alloca_once(builder, context.get_value_type(types.float64), size=n)
+        ary = make_array(aty)(context, builder)
+        intp = context.get_value_type(types.intp)
+        populate_array(ary, data=ptr, shape=[intp(n)], strides=[intp(8)], itemsize=intp(8),
+                       meminfo=None)
+        return ary._getvalue()
+    return aty(tag), codegen
 
 
 # ----------------------------------------------------------------------------- small algebra
@@ -302,11 +325,17 @@ def _step(u, v, a, h, F1, Mm, mdiag, Kc, Cc, Sinv, s, regular, beta, gamma,
                 acc += Mm[i, j] * (v[j] * ib + c_a * a[j])
             r[i] = F1[i] - tmp[i] - r[i] + acc
     if regular:
-        _mv(Sinv, s, r, d, n)
+        # d = S^-1 r, row by row into locals: the end state is written once, never read back
         for i in range(n):
-            un[i] = u[i] + d[i]
-            an[i] = d[i] * ib2 - v[i] * ib - c_a * a[i]
-            vn[i] = v[i] + h * ((1.0 - gamma) * a[i] + gamma * an[i])
+            di = 0.0
+            for j in range(n):
+                di += Sinv[s, i, j] * r[j]
+            vi = v[i]
+            ai = a[i]
+            ani = di * ib2 - vi * ib - c_a * ai
+            un[i] = u[i] + di
+            an[i] = ani
+            vn[i] = vi + h * ((1.0 - gamma) * ai + gamma * ani)
         return
     for i in range(n):
         for j in range(n):
@@ -647,6 +676,13 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
         kp = ks[0]
         sidx = ks[1]
     n_grid = t_grid.shape[0] if t_grid.shape[0] > 0 else grid[3]
+    F1c = _scratch(tag)
+    rc = _scratch(tag)
+    tc = _scratch(tag)
+    dc = _scratch(tag)
+    Zc = _scratch(ttag)
+    Sc = _scratch(ttag)
+    gc = _scratch(ttag)
     t_next = _next_kink(tk, nk, tkhi, split)
     _pieces_ahead(nk, tklo, tkhi, rlo, rz, rs, rx, split, on_piece, pz, ps, px)
     swapped = False
@@ -667,27 +703,27 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                 # its next sample: no search (the road ends fall back to the general rule)
                 # (``kidx``, a search hint only, is left as it was)
                 if on_piece[i]:
-                    S[i] = ps[i]
-                    Z[i] = pz[i] + ps[i] * (xf - toff[i] - px[i])
+                    Sc[i] = ps[i]
+                    Zc[i] = pz[i] + ps[i] * (xf - toff[i] - px[i])
                 else:
-                    Z[i], S[i], kidx[i] = _road(rx, rz, rs, rlo[i], rhi[i], xf - toff[i],
-                                                kidx[i])
-            _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n, nt)
-            _step(u, v, a, dt, F1, Mm, mdiag, Kc, Cc, Sinv, sidx, True, beta, gamma,
-                  un, vn, an, rw, tw, dw, W, n)
+                    Zc[i], Sc[i], kidx[i] = _road(rx, rz, rs, rlo[i], rhi[i], xf - toff[i],
+                                                  kidx[i])
+            _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Zc, Sc, vel, acc, b, F1c, n, nt)
+            _step(u, v, a, dt, F1c, Mm, mdiag, Kc, Cc, Sinv, sidx, True, beta, gamma,
+                  un, vn, an, rc, tc, dc, W, n)
             # the tyres' event values (as _triggers): contact force, or compression airborne
             hit = False
             for i in range(nt):
                 j = tdof[i]
                 if c[i]:
-                    g = Fst[i] + Kt[i] * (Z[i] - un[j]) + Ct[i] * (vel * S[i] - vn[j])
-                    gend[i] = g
+                    g = Fst[i] + Kt[i] * (Zc[i] - un[j]) + Ct[i] * (vel * Sc[i] - vn[j])
+                    gc[i] = g
                     hit = hit or g <= 0.0
                 else:
-                    g = Fst[i] / Kt[i] + Z[i] - un[j]
+                    g = Fst[i] / Kt[i] + Zc[i] - un[j]
                     hit = hit or (g > 0.0 and (armed[i] or Kt[i] * g
-                                               + Ct[i] * (vel * S[i] - vn[j]) > 0.0))
-            if hit or (ne > 0 and _triggers(nt, ne, c, armed, st, dm, un, vn, Z, S, vel, tdof,
+                                               + Ct[i] * (vel * Sc[i] - vn[j]) > 0.0))
+            if hit or (ne > 0 and _triggers(nt, ne, c, armed, st, dm, un, vn, Zc, Sc, vel, tdof,
                                             Kt, Ct, Fst, eg, ecb, ekb, ecr, ekr, edc, trig,
                                             gend)):
                 break               # a switch inside: the general path takes the step
@@ -704,11 +740,11 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
             for i in range(nt):
                 if c[i]:
                     # the contact force is the tyre's event value (_triggers)
-                    FC[m, i] = gend[i] if gend[i] > 0.0 else 0.0
+                    FC[m, i] = gc[i] if gc[i] > 0.0 else 0.0
                 else:
                     FC[m, i] = 0.0
                     if not armed[i]:
-                        armed[i] = Fst[i] / Kt[i] + Z[i] - u[tdof[i]] <= 0.0
+                        armed[i] = Fst[i] / Kt[i] + Zc[i] - u[tdof[i]] <= 0.0
             for e in range(ES.shape[1]):
                 ES[m, e] = st[e]
             m += 1
