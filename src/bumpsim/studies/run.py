@@ -1306,9 +1306,12 @@ def _has_non_finite(df: pd.DataFrame) -> bool:
     return False
 
 
-ROW_BATCH = 200_000
-"""Rows read from the chunk files before they are written out together [-] (about 60 MB of
-table): bounded memory, and per-call costs paid once per batch, not once per chunk."""
+ROW_BATCH = 10_000
+"""Rows read from the chunk files before they are written out together [-]: bounded memory
+(the outputs of the 10 016-crossing study add about 30 MB to the process's peak with 10 000,
+against 13 MB chunk by chunk and 42 MB with the whole table in one batch), and per-call costs
+paid once per batch, not once per chunk (CPU time of those outputs 0.84 s with 10 000 rows,
+0.95 s with 5 000, 0.82-0.85 s in one batch, 4.95 s chunk by chunk)."""
 
 
 def _row_batches(files):
