@@ -1311,12 +1311,13 @@ def _has_non_finite(df: pd.DataFrame) -> bool:
     return False
 
 
-ROW_BATCH = 10_000
+ROW_BATCH = 25_000
 """Rows read from the chunk files before they are written out together [-]: bounded memory
-(the outputs of the 10 016-crossing study add about 30 MB to the process's peak with 10 000,
-against 13 MB chunk by chunk and 42 MB with the whole table in one batch), and per-call costs
-paid once per batch, not once per chunk (CPU time of those outputs 0.84 s with 10 000 rows,
-0.95 s with 5 000, 0.82-0.85 s in one batch, 4.95 s chunk by chunk)."""
+(about 2.5 kB per row at the peak: the outputs of the 10 016-crossing study, 20 032 rows in
+one batch, add 51 MB to the process's peak, with 10 000-row batches 32 MB, chunk by chunk
+13 MB; a 200 000-row batch would add about 500 MB), and per-call costs paid once per batch, not
+once per chunk (CPU time of those outputs 0.54-0.57 s in one batch, written in one piece,
+0.70 s in 10 000-row batches, 4.95 s chunk by chunk)."""
 
 
 def _row_batches(files):
