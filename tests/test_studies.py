@@ -376,6 +376,31 @@ def test_row_batches_join_chunks_of_different_schemas(tmp_path, monkeypatch):
     assert [r.crossing.tolist() for r, _ in got] == [[0, 2], [1, 3]]
 
 
+def test_a_failed_commit_stops_the_run_and_the_same_command_resumes(serial_rows, tmp_path,
+                                                                    monkeypatch):
+    """Commits run in their own thread: the error of one (a full disk) reaches the caller,
+    the chunks committed before it stay, and a second run completes the same rows."""
+    import bumpsim.studies.run as run_module
+    real, calls = run_module._commit, []
+
+    def failing(out, result, manifest=None):
+        calls.append(result["id"])
+        if len(calls) == 3:
+            raise OSError(28, "No space left on device")
+        return real(out, result, manifest)
+
+    monkeypatch.setattr(run_module, "_commit", failing)
+    s = study_from_dict(small())
+    with pytest.raises(OSError, match="No space left"):
+        run_study(s, tmp_path, workers=1, plots=False)
+    assert len(calls) == 3                                 # no commit after the failed one
+    assert finished_chunks(tmp_path) == set(calls[:2])
+    monkeypatch.setattr(run_module, "_commit", real)
+    res = run_study(s, tmp_path, workers=1, plots=False)
+    assert res.complete and res.n_skipped == 2
+    assert rows_equal(read_rows(tmp_path), serial_rows)
+
+
 # ----------------------------------------------------------------------------- critical speed
 def test_critical_speed_on_a_flat_road_lies_in_the_bracket_of_a_dense_sweep():
     car = bumpsim.vehicle_preset("passenger-car")
