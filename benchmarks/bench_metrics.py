@@ -159,7 +159,10 @@ def _memory_child(realisations, workers):
     The workers are forked by the pool's forkserver, so they are this process's grandchildren
     and the forkserver, which outlives the study, is the one that waits for them:
     ``getrusage(RUSAGE_CHILDREN)`` here does not see them (it is printed beside, as a check).
-    Their memory is sampled instead (psutil, every 20 ms, every descendant process).
+    Their memory is sampled instead (psutil, every 20 ms, every descendant process), and so is
+    this process's: its ``getrusage(RUSAGE_SELF)`` peak (in the JSON) starts from the size of
+    the process that started it (Linux keeps the high-water mark across the exec), which is
+    this benchmark's own when ``--memory`` runs it.
     """
     import resource
     import threading
@@ -234,9 +237,8 @@ def main(argv=None):
             m = json.loads(out)
             print(f"  peak RSS, {m['n']:6d} crossings: main {m['self_mb']:.0f} MB, largest "
                   f"of its {m['n_workers']} workers {m['workers_mb']:.0f} MB, forkserver "
-                  f"{m['helpers_mb']:.0f} MB (sampled every 20 ms; getrusage: main "
-                  f"{m['self_rusage_mb']:.0f} MB, children {m['children_rusage_mb']:.0f} MB, "
-                  f"which misses the workers)")
+                  f"{m['helpers_mb']:.0f} MB (sampled every 20 ms; getrusage(RUSAGE_CHILDREN) "
+                  f"gives {m['children_rusage_mb']:.0f} MB: it misses the workers)")
 
 
 if __name__ == "__main__":
