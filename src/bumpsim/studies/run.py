@@ -1311,9 +1311,13 @@ def _has_non_finite(df: pd.DataFrame) -> bool:
     return False
 
 
-ROW_BATCH = 200_000
-"""Rows read from the chunk files before they are written out together [-] (about 60 MB of
-table): bounded memory, and per-call costs paid once per batch, not once per chunk."""
+ROW_BATCH = 25_000
+"""Rows read from the chunk files before they are written out together [-]: bounded memory
+(about 2.5 kB per row at the peak: the outputs of the 10 016-crossing study, 20 032 rows in
+one batch, add 51 MB to the process's peak, with 10 000-row batches 32 MB, chunk by chunk
+13 MB; a 200 000-row batch would add about 500 MB), and per-call costs paid once per batch, not
+once per chunk (CPU time of those outputs 0.54-0.57 s in one batch, written in one piece,
+0.70 s in 10 000-row batches, 4.95 s chunk by chunk)."""
 
 
 def _row_batches(files):
