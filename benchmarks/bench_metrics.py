@@ -138,8 +138,9 @@ def _breakdown():
     print(f"    of which the pieces at this speed                   {1e3 * t_speed:6.2f} ms")
     print(f"    of which compiled loop                              {1e3 * t_march:6.2f} ms "
           f"({1e9 * t_march / pieces[0].size:.0f} ns per piece)")
+    rest = t_rows - t_speed - t_march
     print(f"    of which the rest (checks, row dictionaries)        "
-          f"{1e3 * (t_rows - t_speed - t_march):6.2f} ms")
+          + (f"{1e3 * rest:6.2f} ms" if rest > 0 else "below the timing noise (loaded machine)"))
 
 
 def _study(realisations, workers):
