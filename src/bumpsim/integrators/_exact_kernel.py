@@ -653,6 +653,7 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
     cap_ev = ev_row.shape[0]
     dirty = True
     nc = 0
+    carry = False       # the last piece was whole and quiet: its end values carry over
     if rows and mrow == 0:
         slot = find_slot(slot, c, st, dm, keys, meta, have, Minv, Kb, Cb, tdof, Kt, Ct,
                          Fst, eg, ecb, ekb, ecr, ekr, edc, Abar, FK, Ks, Cs, fsc, r, r2, n)
@@ -670,6 +671,9 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
         for t in range(nt):
             y[W0 + t] = Kt[t] * Zs[j, t] + Ct[t] * V * Sl[j, t]
             y[W1 + t] = Kt[t] * V * Sl[j, t]
+            # the load's jump at the piece start (y1 holds the last piece's end)
+            frng[6, t] = y[W0 + t] - y1[W0 + t]
+            frng[7, t] = y[W1 + t] - y1[W1 + t]
         y[m - 1] = 1.0
         if rows and nev + MAX_SWITCHES_PER_PIECE + 1 > cap_ev:
             nc = flush_candidates(nc, cy, ci, cf, acc, Fst, FK, pc, dc, rts)
@@ -717,10 +721,21 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
             anysus = False
             for t in range(nt):
                 if c[t]:
-                    f0 = fdot(FK, slot, t, 0, y)
+                    if carry:
+                        # after a quiet piece in the same state the force and its rate at
+                        # this start are those at its end plus the load's jump
+                        f0 = frng[4, t] + frng[6, t]
+                        d0 = frng[5, t]
+                        for u in range(nt):
+                            d0 += (FK[slot, t, 1, W0 + u] * frng[6, u]
+                                   + FK[slot, t, 1, W1 + u] * frng[7, u])
+                    else:
+                        f0 = fdot(FK, slot, t, 0, y)
+                        d0 = fdot(FK, slot, t, 1, y)
                     f1 = fdot(FK, slot, t, 0, y1)
-                    d0 = fdot(FK, slot, t, 1, y)
                     d1 = fdot(FK, slot, t, 1, y1)
+                    frng[4, t] = f1
+                    frng[5, t] = d1
                     # a cheap enclosure of the Hermite range; the range itself only where the
                     # enclosure says an event or a metric may need it
                     lo, hi = hermite_bounds(f0, d0, f1, d1, L)
@@ -860,7 +875,9 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
                     if sg_ >= 0 and hi < Fst[t]:
                         dseg[t, sg_] += Fst[t] * h - s1
             if best < 0.0:
+                carry = whole
                 break
+            carry = False
             # ---- the switch at b
             if not have_kv:
                 krylov(Abar, slot, y, kv)

@@ -253,7 +253,7 @@ class ExactModel:
         st[(self.ekr > 0) & (s0 < -self.ecr)] = -1
         dm = np.zeros(ne, dtype=np.int64)
         evtrig = np.zeros(nt + 3 * ne, dtype=np.bool_)
-        frng = np.zeros((4, nt))
+        frng = np.zeros((8, nt))
         cand = (np.zeros((CANDIDATES, m)), np.zeros((CANDIDATES, 2), dtype=np.int64),
                 np.zeros((CANDIDATES, 3)))
         acc = np.zeros((nt, 6))
