@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 
 from . import metrics
-from ._checks import positive, run_parameters, time_grid
+from ._checks import RegularGrid, positive, run_parameters
 from ._traces import ENVELOPE_BINS, envelope, node_span
 from .errors import InputError
 from .integrators import get_integrator
@@ -110,8 +110,8 @@ def simulate(vehicle: Vehicle, profile: Profile, speed: float, *, dt: float = 1e
     Returns
     -------
     CrossingResult
-        The whole crossing in memory: about 320 bytes per step for the half car (a 20 km
-        crossing at 60 km/h with dt = 1e-4 s holds 12 million steps, about 4 GB). For long
+        The whole crossing in memory: about 260 bytes per step for the half car (a 20 km
+        crossing at 60 km/h with dt = 1e-4 s holds 12 million steps, about 3 GB). For long
         roads, :func:`bumpsim.output.simulate_to` integrates in chunks and writes the result
         folder in bounded memory; :func:`bumpsim.stream.stream_crossing` gives the results
         without the full histories.
@@ -126,7 +126,7 @@ def simulate(vehicle: Vehicle, profile: Profile, speed: float, *, dt: float = 1e
                       gamma=gamma, x_start=x_start, x_end=x_end, method=method,
                       contact=contact, tyre=tyre, lateral_offset=lateral_offset)
     raw = get_integrator(method)(run.system, [(r.x, r.z) for r in run.roads], run.kin,
-                                 time_grid(run.t_end, run.dt), run.x_start, run.q0, dt=run.dt,
+                                 RegularGrid(run.t_end, run.dt), run.x_start, run.q0, dt=run.dt,
                                  beta=run.beta, gamma=run.gamma)
     return CrossingResult(vehicle, run.profile, run.speed, run.dt, run.output_dt, run.beta,
                           run.gamma, run.x_start, run.t_end, raw, **run.result_options())
@@ -336,8 +336,17 @@ class CrossingResult:
         self.q = raw.q
         self.qdot = raw.qdot
         self.qddot = raw.qddot
-        self.contact = raw.contact.view(bool)
-        self.is_switch = raw.is_switch
+
+    @property
+    def contact(self) -> np.ndarray:
+        """Contact state of each tyre, bool, shape (n, n_tyres) (after a switch at a switch
+        instant)."""
+        return self._raw.contact.view(bool)
+
+    @property
+    def is_switch(self) -> np.ndarray:
+        """Whether each instant is a switch, bool, shape (n,)."""
+        return self._raw.is_switch
 
     # ------------------------------------------------------------------ the tyres
     @property
@@ -461,7 +470,8 @@ class CrossingResult:
         x = self.x_axles[:, tyre]
         sl = node_span(x, xlim)
         dof = self.system.tyres[tyre].dof
-        return {"x": x[sl], "force": self.forces[sl, tyre], "road": self.road[sl, tyre],
+        return {"x": x[sl], "force": self.forces[sl, tyre],
+                "road": self._raw.road_rows(sl)[:, tyre],
                 "wheel": self.q[sl, dof]}
 
     def force_envelope(self, tyre, bins=None):
@@ -487,7 +497,8 @@ class CrossingResult:
 
             def gap(i0, i1, i=i, ty=ty):
                 return -metrics.tyre_compression(ty.static_load, ty.stiffness,
-                                                 self.road[i0:i1, i], self.q[i0:i1, ty.dof])
+                                                 self._raw.road_rows(slice(i0, i1))[:, i],
+                                                 self.q[i0:i1, ty.dof])
             rows += metrics.liftoff_intervals(
                 ty.name, raw.event_t[sel], raw.event_kind[sel], self.t, gap, self.t_end,
                 lambda tt, off=ty.offset: float(self.front_position(tt)) - off, frame=False)
@@ -712,8 +723,8 @@ class CrossingResult:
         # a switch instant must take the switch node (the grid node before it has the old state)
         if on_nodes:
             d = {"t": times, "q": self.q[idx], "contact": self.contact[idx],
-                 "force": self.forces[idx], "x": self.x_axles[idx], "road": self.road[idx],
-                 "stop": self._raw.stop[idx]}
+                 "force": self.forces[idx], "x": self.x_axles[idx],
+                 "road": self._raw.road_rows(idx), "stop": self._raw.stop[idx]}
         else:
             d = self.sample(times)
         cols = self._column_sources()

@@ -47,6 +47,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .._checks import RegularGrid
+
 __all__ = ["integrate", "NewmarkRun", "KernelOutput", "LIFTOFF", "LANDING", "STOP_KINDS"]
 
 LIFTOFF = 0
@@ -81,7 +83,7 @@ _JIT_INLINE = dict(_JIT, inline="always")
 
 
 # ----------------------------------------------------------------------------- small algebra
-@njit(**_JIT)
+@njit(**_JIT_INLINE)
 def _solve(W, n, out):
     """Solve the ``n x n`` system held in the augmented matrix ``W[:n, :n+1]`` (destroyed) into
     ``out``, by Gaussian elimination with partial pivoting."""
@@ -257,11 +259,11 @@ def illinois_step(upper, x, gx, lo, hi, glo, ghi, side):
 
 # ----------------------------------------------------------------------------- the step
 @njit(**_JIT_INLINE)
-def _load(s, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F, n):
+def _load(s, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F, n, nt):
     """Load vector ``F(t, c)`` [N, N m]: constant part of the state, tyres, load transfer."""
     for i in range(n):
         F[i] = Fk[s, i] + b[i] * acc
-    for i in range(tdof.shape[0]):
+    for i in range(nt):
         if c[i]:
             F[tdof[i]] += Kt[i] * Z[i] + Ct[i] * vel * S[i]
         else:
@@ -332,10 +334,9 @@ def _step(u, v, a, h, F1, Mm, mdiag, Kc, Cc, Sinv, s, regular, beta, gamma,
         vn[i] = v[i] + h * ((1.0 - gamma) * a[i] + gamma * an[i])
 
 
-@njit(**_JIT)
-def _equilibrium_acc(u, v, F, Mm, mdiag, Kc, Cc, s, a, r, tmp, W):
+@njit(**_JIT_INLINE)
+def _equilibrium_acc(u, v, F, Mm, mdiag, Kc, Cc, s, a, r, tmp, W, n):
     """``a = M^-1 (F - C(c) v - K(c) u)`` [m/s^2, rad/s^2]."""
-    n = u.shape[0]
     _mv(Cc, s, v, r, n)
     _mv(Kc, s, u, tmp, n)
     if mdiag:
@@ -350,24 +351,21 @@ def _equilibrium_acc(u, v, F, Mm, mdiag, Kc, Cc, s, a, r, tmp, W):
 
 
 @njit(**_JIT_INLINE)
-def _row(m, t, u, v, a, Z, S, vel, c, st, switch, tdof, Kt, Ct, Fst,
-         T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, n):
-    """Write output row ``m``: state, road under each tyre, contact force (SPEC 4), flags."""
+def _row(m, t, u, v, a, Z, S, vel, c, st, tdof, Kt, Ct, Fst, T, Q, QD, QDD, FC, ES, n):
+    """Write output row ``m``: state, contact force (SPEC 4), stop states. What the rows'
+    instants and the switches give is not written (:class:`KernelOutput` computes it when
+    asked): the road under the tyres, the contact flags, the switch flags."""
     T[m] = t
     for i in range(n):
         Q[m, i] = u[i]
         QD[m, i] = v[i]
         QDD[m, i] = a[i]
     for i in range(tdof.shape[0]):
-        ZR[m, i] = Z[i]
-        SR[m, i] = S[i]
         j = tdof[i]
         f = Fst[i] + Kt[i] * (Z[i] - u[j]) + Ct[i] * (vel * S[i] - v[j])
         FC[m, i] = f if (c[i] and f > 0.0) else 0.0
-        CT[m, i] = 1 if c[i] else 0
     for e in range(ES.shape[1]):
         ES[m, e] = st[e]
-    SW[m] = 1 if switch else 0
 
 
 @njit(**_JIT_INLINE)
@@ -446,7 +444,7 @@ def _triggers(nt, ne, c, armed, st, dm, u, v, Z, S, vel, tdof, Kt, Ct, Fst, eg, 
     return anyt
 
 
-@njit(**_JIT)
+@njit(**_JIT_INLINE)
 def _roads_at(t, const, x0, V, kt, kx, kv, kk, ka, kp, rx, rz, rs, rlo, rhi, toff, kidx, Z, S):
     """Road elevation and slope under every tyre at ``t``; returns ``(vel, acc)``."""
     xf, vel, acc = _kin(t, const, x0, V, kt, kx, kv, kk, ka, kp)
@@ -497,7 +495,7 @@ def _locate(u, v, a, t0, h, nt, ne, c, armed, st, dm, trig, gend, const, x0, V, 
                     hc = 0.5 * (ha + hb)
                 vel, acc = _roads_at(t0 + hc, const, x0, V, kt, kx, kv, kk, ka, kp, rx, rz, rs,
                                      rlo, rhi, toff, kidx, Z, S)
-                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n)
+                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n, nt)
                 _step(u, v, a, hc, F1, Mm, mdiag, Kc, Cc, Sinv, sidx, False, beta, gamma,
                       ut, vt, at, rw, tw, dw, W, n)
                 gc = _event_value(ev, nt, ne, c, st, dm, ut, vt, Z, S, vel, tdof, Kt, Ct,
@@ -512,20 +510,62 @@ def _locate(u, v, a, t0, h, nt, ne, c, armed, st, dm, trig, gend, const, x0, V, 
     return best_h, best
 
 
+@njit(**_JIT_INLINE)
+def _grid_at(t_grid, grid, k, dt):
+    """Grid instant ``k`` [s] of the call: ``t_grid[k]``, or, when ``t_grid`` is empty, of the
+    regular grid ``grid = (first index, last index of a whole step, last instant, size)``:
+    ``(first + k) dt`` (as :func:`bumpsim._checks.time_grid` computes it), then the last
+    instant."""
+    if t_grid.shape[0] > 0:
+        return t_grid[k]
+    j = grid[0] + k
+    if j <= grid[1]:
+        return j * dt
+    return grid[2]
+
+
+@njit(**_JIT_INLINE)
+def _pieces_ahead(nk, tklo, tkhi, rlo, rz, rs, rx, split, on_piece, pz, ps, px):
+    """The road piece each tyre is on until its next sample (steps split at the samples):
+    start elevation ``pz`` [m], slope ``ps`` [-] and start ``px`` [m]; ``on_piece`` False where
+    the tyre is before its road's first sample or past its last (the general rule then)."""
+    for i in range(on_piece.shape[0]):
+        j = nk[i]
+        on_piece[i] = split and tklo[i] < j < tkhi[i]
+        if on_piece[i]:
+            r = rlo[i] + (j - tklo[i]) - 1
+            pz[i] = rz[r]
+            ps[i] = rs[r]
+            px[i] = rx[r]
+
+
+@njit(**_JIT_INLINE)
+def _next_kink(tk, nk, tkhi, split):
+    """Earliest kink instant still ahead [s] over all kink lists (inf when none is left or the
+    steps are not split at the samples)."""
+    t = math.inf
+    if split:
+        for i in range(nk.shape[0]):
+            if nk[i] < tkhi[i] and tk[nk[i]] < t:
+                t = tk[nk[i]]
+    return t
+
+
 @njit(**_JIT)
 def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
             tk, tklo, tkhi, eg, ecb, ekb, ecr, ekr, edc, b,
             const, x0, V, kt, kx, kv, kk, ka,
-            t_grid, first, dt, beta, gamma, keys, Kc, Cc, Sinv, Fk, meta,
+            t_grid, grid, first, dt, beta, gamma, keys, Kc, Cc, Sinv, Fk, meta,
             fw, W, rw2, iw, bw, st, dm, gend,
-            T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, ev_item, ev_kind, ev_row, tol, split, tag):
+            T, Q, QD, QDD, FC, ES, ev_item, ev_kind, ev_row, tol, split, tag, ttag):
     """The crossing loop over the steps of ``t_grid``. Writes one row per grid instant and per
     switch, in time order; returns ``(rows, switches)``, or switches beyond the capacity of
     ``ev_row`` when it was too small (the caller restores the workspace and retries with more
     room).
 
     The loop resumes where the previous call ended: the state lives in the workspace
-    (``fw``: displacements, rates, accelerations and scratch; ``rw2``: road under the tyres;
+    (``fw``: displacements, rates, accelerations and scratch; ``rw2``: road under the tyres
+    and the piece each is on;
     ``iw``: road pieces, next kinks, speed piece and cache slot; ``bw``: contact, armed,
     kink and trigger flags; ``st``, ``dm``: stop and damper states). With ``first`` set the
     workspace holds ``q0`` in ``fw[0]``, the start stop states in ``st`` and the start speed
@@ -537,9 +577,10 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
 
     ``tag`` is a tuple of ``n`` zeros: its length is part of its type, so the kernel is
     compiled (and cached) once per number of coordinates with ``n`` a constant, and the small
-    loops of the inlined step are unrolled as in a kernel written for that vehicle."""
+    loops of the inlined step are unrolled as in a kernel written for that vehicle; ``ttag``,
+    ``n_tyres`` zeros, does the same for the tyres."""
     n = len(tag)
-    nt = tdof.shape[0]
+    nt = len(ttag)
     ne = eg.shape[0]
     nevf = nt + 3 * ne
     cap = ev_row.shape[0]
@@ -561,6 +602,9 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
     S = rw2[1]
     Za = rw2[2]
     Sa = rw2[3]
+    pz = rw2[4]                                 # the piece under each tyre until its next
+    ps = rw2[5]                                 # sample: start elevation, slope, start
+    px = rw2[6]
     kidx = iw[0, :nt]
     nk = iw[1]                                  # next kink strictly ahead, per list
     ks = iw[2]                                  # [speed piece, cache slot]
@@ -568,6 +612,7 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
     armed = bw[1, :nt]
     kink = bw[2, :nt + 1]
     trig = bw[3, :nevf]
+    on_piece = bw[4, :nt]                       # whether pz, ps, px hold the piece
     nev = 0
     m = 0
     vel = V
@@ -585,63 +630,93 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
         kp = ks[0]
         sidx = _state_index(c, st, dm, Mm, Kb, Cb, tdof, Kt, Ct, eg, ecb, ekb, ecr, ekr, edc,
                             dt, beta, gamma, keys, Kc, Cc, Sinv, Fk, meta, W, col)
-        vel, acc = _roads_at(t_grid[0], const, x0, V, kt, kx, kv, kk, ka, kp, rx, rz, rs, rlo,
+        t_first = _grid_at(t_grid, grid, 0, dt)
+        vel, acc = _roads_at(t_first, const, x0, V, kt, kx, kv, kk, ka, kp, rx, rz, rs, rlo,
                              rhi, toff, kidx, Z, S)
-        _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n)
-        _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W)
-        _row(0, t_grid[0], u, v, a, Z, S, vel, c, st, False, tdof, Kt, Ct, Fst,
-             T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, n)
+        _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n, nt)
+        _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W, n)
+        _row(0, t_first, u, v, a, Z, S, vel, c, st, tdof, Kt, Ct, Fst, T, Q, QD, QDD, FC, ES,
+             n)
         m = 1
         for i in range(nt + 1):
             j = tklo[i]
-            while j < tkhi[i] and tk[j] <= t_grid[0]:
+            while j < tkhi[i] and tk[j] <= t_first:
                 j += 1
             nk[i] = j
     else:
         kp = ks[0]
         sidx = ks[1]
-    n_grid = t_grid.shape[0]
-    for step in range(1, n_grid):
-        t0 = t_grid[step - 1]
-        t_final = t_grid[step]
-        eps_t = 1e-12 * max(1.0, t_final)
-        # fast path: a full step with no kink inside and no switch (most steps)
-        clear = abs(t_final - t0 - dt) <= 1e-9 * dt
-        if clear and split:
-            for i in range(nt + 1):
-                if nk[i] < tkhi[i] and tk[nk[i]] <= t_final + eps_t:
-                    clear = False
-                    break
-        if clear:
+    n_grid = t_grid.shape[0] if t_grid.shape[0] > 0 else grid[3]
+    t_next = _next_kink(tk, nk, tkhi, split)
+    _pieces_ahead(nk, tklo, tkhi, rlo, rz, rs, rx, split, on_piece, pz, ps, px)
+    swapped = False
+    step = 1
+    while step < n_grid:
+        # fast path: full steps with no kink inside and no switch (most steps), in a loop of
+        # their own (few live values) until a step is not one of them
+        while step < n_grid:
+            t0 = _grid_at(t_grid, grid, step - 1, dt)
+            t_final = _grid_at(t_grid, grid, step, dt)
+            if not abs(t_final - t0 - dt) <= 1e-9 * dt:
+                break
+            if t_next <= t_final + 1e-12 * max(1.0, t_final):
+                break
             xf, vel, acc = _kin(t_final, const, x0, V, kt, kx, kv, kk, ka, kp)
             for i in range(nt):
                 # with steps split at the samples, the piece under a tyre is the one before
                 # its next sample: no search (the road ends fall back to the general rule)
-                j = nk[i]
-                if split and tklo[i] < j < tkhi[i]:
-                    r = rlo[i] + (j - tklo[i]) - 1
-                    S[i] = rs[r]
-                    Z[i] = rz[r] + rs[r] * (xf - toff[i] - rx[r])
-                    kidx[i] = j - tklo[i] - 1
+                # (``kidx``, a search hint only, is left as it was)
+                if on_piece[i]:
+                    S[i] = ps[i]
+                    Z[i] = pz[i] + ps[i] * (xf - toff[i] - px[i])
                 else:
                     Z[i], S[i], kidx[i] = _road(rx, rz, rs, rlo[i], rhi[i], xf - toff[i],
                                                 kidx[i])
-            _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n)
+            _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n, nt)
             _step(u, v, a, dt, F1, Mm, mdiag, Kc, Cc, Sinv, sidx, True, beta, gamma,
                   un, vn, an, rw, tw, dw, W, n)
-            if not _triggers(nt, ne, c, armed, st, dm, un, vn, Z, S, vel, tdof, Kt, Ct, Fst,
-                             eg, ecb, ekb, ecr, ekr, edc, trig, gend):
-                for i in range(n):
-                    u[i] = un[i]
-                    v[i] = vn[i]
-                    a[i] = an[i]
-                for i in range(nt):
-                    if not c[i] and not armed[i]:
+            # the tyres' event values (as _triggers): contact force, or compression airborne
+            hit = False
+            for i in range(nt):
+                j = tdof[i]
+                if c[i]:
+                    g = Fst[i] + Kt[i] * (Z[i] - un[j]) + Ct[i] * (vel * S[i] - vn[j])
+                    gend[i] = g
+                    hit = hit or g <= 0.0
+                else:
+                    g = Fst[i] / Kt[i] + Z[i] - un[j]
+                    hit = hit or (g > 0.0 and (armed[i] or Kt[i] * g
+                                               + Ct[i] * (vel * S[i] - vn[j]) > 0.0))
+            if hit or (ne > 0 and _triggers(nt, ne, c, armed, st, dm, un, vn, Z, S, vel, tdof,
+                                            Kt, Ct, Fst, eg, ecb, ekb, ecr, ekr, edc, trig,
+                                            gend)):
+                break               # a switch inside: the general path takes the step
+            # the step's end state becomes the state: the buffers trade places
+            u, un = un, u
+            v, vn = vn, v
+            a, an = an, a
+            swapped = not swapped
+            T[m] = t_final
+            for i in range(n):
+                Q[m, i] = u[i]
+                QD[m, i] = v[i]
+                QDD[m, i] = a[i]
+            for i in range(nt):
+                if c[i]:
+                    # the contact force is the tyre's event value (_triggers)
+                    FC[m, i] = gend[i] if gend[i] > 0.0 else 0.0
+                else:
+                    FC[m, i] = 0.0
+                    if not armed[i]:
                         armed[i] = Fst[i] / Kt[i] + Z[i] - u[tdof[i]] <= 0.0
-                _row(m, t_final, u, v, a, Z, S, vel, c, st, False, tdof, Kt, Ct, Fst,
-                     T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, n)
-                m += 1
-                continue
+            for e in range(ES.shape[1]):
+                ES[m, e] = st[e]
+            m += 1
+            step += 1
+        if step >= n_grid:
+            break
+        t0 = _grid_at(t_grid, grid, step - 1, dt)
+        t_final = _grid_at(t_grid, grid, step, dt)
         # general path: sub-steps at kinks and located switches
         while True:
             t_target = t_final
@@ -676,7 +751,7 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                         r = rlo[i] + (j - tklo[i])
                         S[i] = rs[r - 1] if j > tklo[i] else 0.0
                         Z[i] = rz[r]
-                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n)
+                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n, nt)
                 _step(u, v, a, h, F1, Mm, mdiag, Kc, Cc, Sinv, sidx, full, beta, gamma,
                       un, vn, an, rw, tw, dw, W, n)
                 anyt = _triggers(nt, ne, c, armed, st, dm, un, vn, Z, S, vel, tdof, Kt, Ct,
@@ -694,7 +769,7 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                 vel, acc = _roads_at(te, const, x0, V, kt, kx, kv, kk, ka, kp, rx, rz, rs, rlo,
                                      rhi, toff, kidx, Za, Sa)
                 if hc > 0.0:
-                    _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Za, Sa, vel, acc, b, F1, n)
+                    _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Za, Sa, vel, acc, b, F1, n, nt)
                     _step(u, v, a, hc, F1, Mm, mdiag, Kc, Cc, Sinv, sidx, False, beta,
                           gamma, ut, vt, at, rw, tw, dw, W, n)
                     for i in range(n):
@@ -704,12 +779,12 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                 kind = switch(ev, nt, ne, c, armed, st, dm)
                 sidx = _state_index(c, st, dm, Mm, Kb, Cb, tdof, Kt, Ct, eg, ecb, ekb, ecr,
                                     ekr, edc, dt, beta, gamma, keys, Kc, Cc, Sinv, Fk, meta, W, col)
-                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Za, Sa, vel, acc, b, F1, n)
-                _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W)
+                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Za, Sa, vel, acc, b, F1, n, nt)
+                _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W, n)
                 if nev >= cap:
                     return m, nev + 1          # out of room: the caller retries
-                _row(m, te, u, v, a, Za, Sa, vel, c, st, True, tdof, Kt, Ct, Fst,
-                     T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, n)
+                _row(m, te, u, v, a, Za, Sa, vel, c, st, tdof, Kt, Ct, Fst, T, Q, QD, QDD, FC,
+                     ES, n)
                 ev_item[nev] = ev
                 ev_kind[nev] = kind
                 ev_row[nev] = m
@@ -742,8 +817,8 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                         j = nk[i] - tklo[i]
                         r = rlo[i] + j - 1
                         S[i] = rs[r] if j - 1 < rhi[i] - rlo[i] - 1 else 0.0
-                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n)
-                _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W)
+                _load(sidx, Fk, c, tdof, Kt, Ct, Fst, Z, S, vel, acc, b, F1, n, nt)
+                _equilibrium_acc(u, v, F1, Mm, mdiag, Kc, Cc, sidx, a, rw, tw, W, n)
             # re-contact is armed once the airborne tyre is clear of the road (delta <= 0)
             for i in range(nt):
                 if not c[i] and not armed[i]:
@@ -752,12 +827,95 @@ def _kernel(Mm, mdiag, Kb, Cb, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi,
                     armed[i] = Fst[i] / Kt[i] + Zq - u[tdof[i]] <= 0.0
             if t0 >= t_final:
                 break
-        _row(m, t_final, u, v, a, Z, S, vel, c, st, False, tdof, Kt, Ct, Fst,
-             T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW, n)
+        _row(m, t_final, u, v, a, Z, S, vel, c, st, tdof, Kt, Ct, Fst, T, Q, QD, QDD, FC, ES,
+             n)
         m += 1
+        step += 1
+        t_next = _next_kink(tk, nk, tkhi, split)
+        _pieces_ahead(nk, tklo, tkhi, rlo, rz, rs, rx, split, on_piece, pz, ps, px)
+    if swapped:
+        # the state is carried to the next call in fw[0:3]
+        for i in range(n):
+            un[i] = u[i]
+            vn[i] = v[i]
+            an[i] = a[i]
     ks[0] = kp
     ks[1] = sidx
     return m, nev
+
+
+@njit(**_JIT)
+def _road_rows(T, SW, const, x0, V, kt, kx, kv, kk, ka, rx, rz, rs, rlo, rhi, toff, tk, tklo,
+               split, kidx, ZR, SR):
+    """Road elevation [m] and slope [-] under every tyre at the rows of instants ``T`` [s]
+    (``SW``: switch rows), as the kernel had them when it wrote those rows.
+
+    The elevation is the road at the tyre's position; the slope that of the piece under the
+    tyre, except on a grid row that falls on a road sample (within the kernel's 1e-12 s), where
+    the kernel has just stepped onto the piece ahead: its slope. ``kidx`` is scratch (one
+    piece index per tyre); rows in time order are found without a search.
+    """
+    nt = toff.shape[0]
+    kp = 0
+    for i in range(nt):
+        kidx[i] = 0
+    for m in range(T.shape[0]):
+        t = T[m]
+        eps_t = 1e-12 * max(1.0, t)
+        if not const:
+            while kp + 1 < kt.shape[0] and kt[kp + 1] <= t + eps_t:
+                kp += 1
+            while kp > 0 and kt[kp] > t + eps_t:
+                kp -= 1
+        xf, vel, acc = _kin(t, const, x0, V, kt, kx, kv, kk, ka, kp)
+        for i in range(nt):
+            z, sl, k = _road(rx, rz, rs, rlo[i], rhi[i], xf - toff[i], kidx[i])
+            kidx[i] = k
+            if split and t > 0.0 and not SW[m]:
+                npts = rhi[i] - rlo[i]
+                for j in range(k, min(k + 2, npts)):
+                    if abs(tk[tklo[i] + j] - t) <= eps_t:
+                        sl = rs[rlo[i] + j] if j < npts - 1 else 0.0
+            ZR[m, i] = z
+            SR[m, i] = sl
+
+
+class RoadOfRows:
+    """The road under the tyres of one run at any of its rows (:func:`_road_rows`): the kernel
+    does not write it (a third of the bytes of a half car's row)."""
+
+    def __init__(self, model, split):
+        self._args = model
+        self._split = split
+        self.n_tyres = model[13].shape[0]
+
+    def __call__(self, t, is_switch):
+        """``(road [m], slope [-])`` at the rows of instants ``t`` [s], shape
+        ``(len(t), n_tyres)``; ``is_switch`` marks the switch rows."""
+        t = np.ascontiguousarray(t, dtype=float)
+        sw = np.ascontiguousarray(is_switch, dtype=np.bool_)
+        Z = np.empty((t.size, self.n_tyres))
+        S = np.empty((t.size, self.n_tyres))
+        (const, x0, V, kt, kx, kv, kk, ka, rx, rz, rs, rlo, rhi, toff, tk, tklo) = self._args
+        _road_rows(t, sw, const, x0, V, kt, kx, kv, kk, ka, rx, rz, rs, rlo, rhi, toff, tk,
+                   tklo, self._split, np.zeros(self.n_tyres, dtype=np.int64), Z, S)
+        return Z, S
+
+
+def _contact_rows(m, c0, event_row, event_axle):
+    """Contact flags of ``m`` rows (int8, shape (m, n_tyres)) from the flags ``c0`` before the
+    first row and the tyre switches (rows ascending): each switch toggles its tyre from its
+    row on."""
+    out = np.empty((m, len(c0)), dtype=np.int8)
+    for i, state in enumerate(c0):
+        rows = event_row[event_axle == i]
+        start = 0
+        for r in rows:
+            out[start:r, i] = state
+            state = 1 - state
+            start = r
+        out[start:, i] = state
+    return out
 
 
 class KernelOutput:
@@ -772,25 +930,30 @@ class KernelOutput:
         at a switch the acceleration after it.
     road, slope : ndarray, shape (m, n_tyres)
         Road elevation [m] and slope [-] under each tyre (the slope of the piece ahead at a
-        sample point).
+        sample point). Given, or computed when first read by ``road_of_rows`` (a
+        :class:`RoadOfRows`), from the rows' instants.
     force : ndarray, shape (m, n_tyres)
         Contact forces [N] (SPEC 4), zero airborne.
     contact : ndarray of int8, shape (m, n_tyres)
-        1 in contact (after the switch at a switch row).
+        1 in contact (after the switch at a switch row). Given, or computed when first read
+        from ``contact0`` (the flags before the first row's switches) and the tyre switches.
     stop : ndarray of int8, shape (m, n_elements)
         Stop state of each element: 0 free, +1 on the bump stop, -1 on the rebound stop.
     is_switch : ndarray of bool, shape (m,)
+        Given, or computed when first read from the switch rows.
     event_axle, event_kind, event_row : ndarray, shape (k,)
         Tyre switches: tyre index, kind (0 lift-off, 1 re-contact) and row.
     element_index, element_kind, element_row : ndarray
         Element switches: element index, kind (:data:`STOP_KINDS`) and row.
     """
 
-    __slots__ = ("t", "q", "qdot", "qddot", "road", "slope", "force", "contact", "stop",
-                 "is_switch", "event_axle", "event_kind", "event_row", "element_index",
-                 "element_kind", "element_row")
+    __slots__ = ("t", "q", "qdot", "qddot", "_road", "_slope", "force", "_contact", "stop",
+                 "_is_switch", "event_axle", "event_kind", "event_row", "element_index",
+                 "element_kind", "element_row", "road_of_rows", "contact0")
 
     def __init__(self, **kw):
+        self._road = self._slope = self.road_of_rows = None
+        self._contact = self._is_switch = self.contact0 = None
         self.stop = None
         self.element_index = np.zeros(0, dtype=np.int64)
         self.element_kind = np.zeros(0, dtype=np.int8)
@@ -799,6 +962,65 @@ class KernelOutput:
             setattr(self, k, val)
         if self.stop is None:
             self.stop = np.zeros((self.t.size, 0), dtype=np.int8)
+
+    @property
+    def road_pending(self) -> bool:
+        """Whether the road under the tyres is still to be computed (``road_of_rows``)."""
+        return self._road is None and self.road_of_rows is not None
+
+    def _fill_road(self):
+        self._road, self._slope = self.road_of_rows(self.t, self.is_switch)
+
+    @property
+    def road(self):
+        if self.road_pending:
+            self._fill_road()
+        return self._road
+
+    @road.setter
+    def road(self, value):
+        self._road = value
+
+    @property
+    def slope(self):
+        if self._slope is None and self.road_of_rows is not None:
+            self._fill_road()
+        return self._slope
+
+    @slope.setter
+    def slope(self, value):
+        self._slope = value
+
+    @property
+    def contact(self):
+        if self._contact is None:
+            self._contact = _contact_rows(self.t.size, self.contact0, self.event_row,
+                                          self.event_axle)
+        return self._contact
+
+    @contact.setter
+    def contact(self, value):
+        self._contact = value
+
+    @property
+    def is_switch(self):
+        if self._is_switch is None:
+            sw = np.zeros(self.t.size, dtype=np.bool_)
+            sw[self.event_row] = True
+            sw[self.element_row] = True
+            self._is_switch = sw
+        return self._is_switch
+
+    @is_switch.setter
+    def is_switch(self, value):
+        self._is_switch = value
+
+    def road_rows(self, rows):
+        """Road elevation [m] under each tyre at the rows ``rows`` (indices or a slice), shape
+        ``(k, n_tyres)``, computed for those rows only while the whole is not."""
+        if not self.road_pending:
+            return self._road[rows]
+        return self.road_of_rows(self.t[rows], self.is_switch[rows])[0]
 
     @property
     def event_t(self):
@@ -857,17 +1079,19 @@ def kinematics_arrays(speed, x_start):
     return False, float(speed.speed_at(x_start)), t, x, v, k, a, p0
 
 
+_NO_GRID = np.zeros(0)
+
+
 def _output_arrays(rows, n, nt, ne):
     """The output rows of one :meth:`NewmarkRun.advance` call, carved from one block.
 
     One large allocation instead of ten: numpy backs it with transparent huge pages, so
     first writing it costs a few page faults instead of one per 4 kB page (about half the
-    time of a 200 m crossing went into those faults). ``(T, Q, QD, QDD, ZR, SR, FC, CT, ES,
-    SW)``, each C-contiguous.
+    time of a 200 m crossing went into those faults). ``(T, Q, QD, QDD, FC, ES)``, each
+    C-contiguous.
     """
     layout = ((None, np.float64), (n, np.float64), (n, np.float64), (n, np.float64),
-              (nt, np.float64), (nt, np.float64), (nt, np.float64), (nt, np.int8),
-              (ne, np.int8), (None, np.bool_))
+              (nt, np.float64), (ne, np.int8))
     sizes = [rows * (1 if w is None else w) * np.dtype(d).itemsize for w, d in layout]
     block = np.empty(sum(sizes), dtype=np.uint8)
     out = []
@@ -949,6 +1173,9 @@ class NewmarkRun:
                        sys_.damping, tdof, Kt, Ct, Fst, toff, rx, rz, rs, rlo, rhi, tk, tklo,
                        tkhi, eg, ecb, ekb, ecr, ekr, edc, b, const, x0, V, kt, kx, kv, kk, ka)
         self._numerics = (float(dt), float(beta), float(gamma))
+        self.road_of_rows = RoadOfRows((const, x0, V, kt, kx, kv, kk, ka, rx, rz, rs, rlo, rhi,
+                                        toff, tk, tklo), bool(split_at_samples))
+        """The road under the tyres at any rows of the run (:class:`RoadOfRows`)."""
         self._tol = tol
         self._split = bool(split_at_samples)
         self.n_dof, self.n_tyres, self.n_elements = n, nt, ne
@@ -968,8 +1195,8 @@ class NewmarkRun:
                       np.zeros((CACHE_SIZE, n, n)), np.zeros((CACHE_SIZE, n, n)),  # K(c), C(c)
                       np.zeros((CACHE_SIZE, n, n)), np.zeros((CACHE_SIZE, n)),     # S^-1, F(c)
                       np.zeros(2, dtype=np.int64),                                 # slots
-                      fw, np.zeros((n, n + 1)), np.zeros((4, nt)), iw,
-                      np.zeros((4, max(nt + 1, nevf)), dtype=np.bool_), st0,
+                      fw, np.zeros((n, n + 1)), np.zeros((7, nt)), iw,
+                      np.zeros((5, max(nt + 1, nevf)), dtype=np.bool_), st0,
                       np.zeros(ne, dtype=np.int64), np.zeros(nevf)]
         self._first = True
         self.t = None
@@ -978,43 +1205,60 @@ class NewmarkRun:
     def advance(self, t_grid, event_capacity=256) -> KernelOutput:
         """Integrate over the grid instants ``t_grid`` [s] and return their rows.
 
+        ``t_grid`` is an array, or a :class:`bumpsim._checks.RegularGrid` (the whole run in
+        one call, its instants computed in the kernel).
+
         On the first call ``t_grid[0]`` is the start (t = 0, written as the first row); on the
         next ones it must be the instant the previous call ended on (not written again).
         Steps are of ``dt`` except possibly the last. ``event_capacity`` is the initial room
         for switch instants, grown automatically if exceeded.
         """
-        t_grid = np.ascontiguousarray(t_grid, dtype=float)
-        if not self._first and t_grid[0] != self.t:
-            raise ValueError(f"the run is at t = {self.t!r} s, the grid starts at "
-                             f"{t_grid[0]!r} s")
+        if isinstance(t_grid, RegularGrid):
+            # the instants computed in the kernel: no array of them
+            if not self._first:
+                raise ValueError("a RegularGrid is integrated in one call, from t = 0")
+            grid = (0, t_grid.n_full, t_grid.last, t_grid.size)
+            n_rows, t_last = t_grid.size, t_grid.last
+            t_grid = _NO_GRID
+        else:
+            t_grid = np.ascontiguousarray(t_grid, dtype=float)
+            if not self._first and t_grid[0] != self.t:
+                raise ValueError(f"the run is at t = {self.t!r} s, the grid starts at "
+                                 f"{t_grid[0]!r} s")
+            grid = (0, -1, 0.0, t_grid.shape[0])
+            n_rows, t_last = t_grid.shape[0], float(t_grid[-1])
         n, nt, ne = self.n_dof, self.n_tyres, self.n_elements
         dt, beta, gamma = self._numerics
         saved = [w.copy() for w in self._work]
+        # contact flags at the call's start (every tyre in contact at t = 0)
+        c0 = np.ones(nt, dtype=np.int8) if self._first else saved[10][0, :nt].astype(np.int8)
         cap = int(event_capacity)
         while True:
-            rows = t_grid.shape[0] + cap
+            rows = n_rows + cap
             out = _output_arrays(rows, n, nt, ne)
             ev_item = np.empty(cap, dtype=np.int64)
             ev_kind = np.empty(cap, dtype=np.int8)
             ev_row = np.empty(cap, dtype=np.int64)
-            m, nev = _kernel(*self._model, t_grid, self._first, dt, beta, gamma, *self._work,
-                             *out, ev_item, ev_kind, ev_row, self._tol, self._split, (0,) * n)
+            m, nev = _kernel(*self._model, t_grid, grid, self._first, dt, beta, gamma,
+                             *self._work,
+                             *out, ev_item, ev_kind, ev_row, self._tol, self._split, (0,) * n,
+                             (0,) * nt)
             if nev <= cap:
                 break
             for w, s in zip(self._work, saved):     # out of room: from the call's start again
                 w[...] = s
             cap *= 4
         self._first = False
-        self.t = float(t_grid[-1])
-        T, Q, QD, QDD, ZR, SR, FC, CT, ES, SW = out
+        self.t = t_last
+        T, Q, QD, QDD, FC, ES = out
         ev_item, ev_kind, ev_row = ev_item[:nev], ev_kind[:nev], ev_row[:nev]
         is_tyre = ev_item < nt
         is_el = ~is_tyre
         el_index = np.where(ev_item[is_el] < nt + 2 * ne, (ev_item[is_el] - nt) // 2,
                             ev_item[is_el] - nt - 2 * ne)
-        return KernelOutput(t=T[:m], q=Q[:m], qdot=QD[:m], qddot=QDD[:m], road=ZR[:m],
-                            slope=SR[:m], force=FC[:m], contact=CT[:m], stop=ES[:m],
-                            is_switch=SW[:m], event_axle=ev_item[is_tyre].astype(np.int8),
+        return KernelOutput(t=T[:m], q=Q[:m], qdot=QD[:m], qddot=QDD[:m],
+                            road_of_rows=self.road_of_rows, force=FC[:m], stop=ES[:m],
+                            contact0=c0, event_axle=ev_item[is_tyre].astype(np.int8),
                             event_kind=ev_kind[is_tyre], event_row=ev_row[is_tyre],
                             element_index=el_index.astype(np.int64),
                             element_kind=ev_kind[is_el], element_row=ev_row[is_el])
