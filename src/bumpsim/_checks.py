@@ -70,6 +70,8 @@ class RegularGrid:
         [s].
     n_full : int
         Whole steps of ``dt`` [-].
+    extra : bool
+        Whether a last, shorter step ends on ``t_end``.
     size : int
         Number of instants [-].
     last : float

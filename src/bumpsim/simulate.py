@@ -189,9 +189,8 @@ def prepare_run(vehicle, profile, speed, *, dt=1e-4, output_dt=1e-3, beta=0.25, 
     """
     lateral_offset = _offset(lateral_offset)
     profile = vehicle_profile(vehicle, profile, lateral_offset)
-    if not callable(getattr(vehicle, "system", None)):
-        check_inputs(vehicle, profile, speed)         # the one-line refusal
-    system = vehicle.system()
+    # (check_inputs refuses a vehicle without a system in one line)
+    system = vehicle.system() if callable(getattr(vehicle, "system", None)) else None
     V, dt, output_dt, beta, gamma = check_inputs(vehicle, profile, speed, dt, output_dt, beta,
                                                  gamma, system=system)
     L = system.wheelbase
