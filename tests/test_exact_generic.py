@@ -72,8 +72,9 @@ def test_taylor_propagator_equals_scipy_expm(state):
     slot = model.slot(c, st, dm)
     h = model.h_max
     model.length_map(np.array([1]), np.array([99]))
-    kernel.build_prop(slot, 0, h, model.Abar, model.P, model.I1, model.GR, kernel.GL4_X,
-                      model.tdof, model.Kt, model.Ct, model.Fst, *model._scratch[3:], s.n_dof)
+    T, T2 = model._scratch[3:5]
+    kernel.build_prop(slot, 0, h, model.Abar, model.FK, model.P, model.I1, model.GR,
+                      kernel.GL4_X, model.tdof, T, T2, s.n_dof)
     A = model.Abar[slot]
     want = expm(A * h)
     n2 = 2 * s.n_dof

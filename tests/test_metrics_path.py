@@ -48,12 +48,16 @@ def grid_metrics(system, roads, V, x0, x1, q0, e, dt=1e-4):
                                  np.diff(e)[None, :])
 
 
-def metrics_pair(vehicle, prof, V):
+def crossing_inputs(vehicle, prof):
+    """The system, the tyres' road lines, the start [m] and the static equilibrium."""
     s = vehicle.system()
     roads = vehicle.tyre_roads(prof) if hasattr(vehicle, "tyre_roads") else (prof, prof)
     x0 = prof.start + s.wheelbase
-    q0 = static_equilibrium(s, roads, x0)
-    rr = [(r.x, r.z) for r in roads]
+    return s, [(r.x, r.z) for r in roads], x0, static_equilibrium(s, roads, x0)
+
+
+def metrics_pair(vehicle, prof, V):
+    s, rr, x0, q0 = crossing_inputs(vehicle, prof)
     e = edges()
     a = exact.crossing_metrics(s, rr, V, x0, prof.end, q0, edges=e)
     b = grid_metrics(s, rr, V, x0, prof.end, q0, e)
@@ -166,11 +170,7 @@ def test_study_key_method_selects_the_exact_path_and_keeps_old_hashes():
 
 def _metrics_with(model, vehicle, prof, V):
     """The metrics path marched on ``model`` (its own caches) over ``prof`` at ``V``."""
-    s = vehicle.system()
-    roads = vehicle.tyre_roads(prof) if hasattr(vehicle, "tyre_roads") else (prof, prof)
-    x0 = prof.start + s.wheelbase
-    q0 = static_equilibrium(s, roads, x0)
-    rr = [(r.x, r.z) for r in roads]
+    s, rr, x0, q0 = crossing_inputs(vehicle, prof)
     e = edges()
     pieces = exact._road_pieces(model, rr, x0, prof.end, e).at_speed(model, V)
     acc, dseg, nlift = model.march(pieces, q0, n_segments=e.size - 1)

@@ -132,10 +132,11 @@ def build_state(slot, c, st, dm, Minv, Kb, Cb, tdof, Kt, Ct, Fst, eg, ecb, ekb, 
 
 
 @njit(**_JIT)
-def build_prop(slot, li, h, Abar, P, I1, GR, glx, tdof, Kt, Ct, Fst, T, T2, r, r2, n):
+def build_prop(slot, li, h, Abar, FK, P, I1, GR, glx, tdof, T, T2, n):
     """Propagator ``P[slot, li] = e^{Abar h}[:2n]`` (Taylor sum), the row of the force integral
     ``I1[slot, li, i] = c_i int_0^h e^{Abar s} ds`` and the force rows at the Gauss nodes
-    ``GR[slot, li, k, i] = c_i e^{Abar h x_k}`` of every tyre."""
+    ``GR[slot, li, k, i] = c_i e^{Abar h x_k}`` of every tyre, from the force's Taylor rows
+    ``FK[slot, i, k] = c_i Abar^k / k!`` (:func:`build_fk`)."""
     m = Abar.shape[1]
     nt = tdof.shape[0]
     K = TAYLOR_ORDER
@@ -162,30 +163,17 @@ def build_prop(slot, li, h, Abar, P, I1, GR, glx, tdof, Kt, Ct, Fst, T, T2, r, r
     # rows of the force: r_k = c Abar^k / k!; I1 = sum r_k h^(k+1)/(k+1), GR = sum r_k (h x)^k
     ng = glx.shape[0]
     for t in range(nt):
-        d = tdof[t]
         for j in range(m):
-            r[j] = 0.0
-        r[d] = -Kt[t]
-        r[n + d] = -Ct[t]
-        r[2 * n + t] = 1.0
-        r[m - 1] = Fst[t]
-        for j in range(m):
-            I1[slot, li, t, j] = r[j] * h
+            I1[slot, li, t, j] = 0.0
             for g in range(ng):
-                GR[slot, li, g, t, j] = r[j]
-        for k in range(1, K + 1):
-            for j in range(m):
-                acc = 0.0
-                for l in range(m):
-                    acc += r[l] * Abar[slot, l, j]
-                r2[j] = acc / k
-            for j in range(m):
-                r[j] = r2[j]
+                GR[slot, li, g, t, j] = 0.0
+        for k in range(K + 1):
             hk = h ** (k + 1) / (k + 1)
             for j in range(m):
-                I1[slot, li, t, j] += r[j] * hk
+                rk = FK[slot, t, k, j]
+                I1[slot, li, t, j] += rk * hk
                 for g in range(ng):
-                    GR[slot, li, g, t, j] += r[j] * (h * glx[g]) ** k
+                    GR[slot, li, g, t, j] += rk * (h * glx[g]) ** k
 
 
 # ----------------------------------------------------------------------------- functionals
@@ -698,8 +686,7 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
             # ---- end of the piece (or of its remainder)
             if whole:
                 if not have[slot, li]:
-                    build_prop(slot, li, h, Abar, P, I1, GR, glx, tdof, Kt, Ct, Fst,
-                               T, T2, r, r2, n)
+                    build_prop(slot, li, h, Abar, FK, P, I1, GR, glx, tdof, T, T2, n)
                     have[slot, li] = True
                 for i in range(2 * n):
                     acc_ = 0.0

@@ -351,11 +351,29 @@ def _pieces(model, roads, V, x0, t_end, t_grid=None, edges=None):
     if t_grid is not None:
         lists.append(np.asarray(t_grid, dtype=float))
         grid.append(True)
+    packed = (rx, rz, rs, rlo, rhi)
+    tb, isg, hq, loc, Zs, Sl, sid, qtab, qcnt = _merge(model, packed, lists, grid, t_end,
+                                                        model.h_max, x0, V, e)
+    local = model.length_map(qtab, qcnt)
+    lidx = np.append(local, -1)[loc]
+    cached = lidx >= 0
+    hq[cached] = qtab[loc[cached]] * H_QUANTUM
+    RZ, RS = _row_roads(model, packed, Zs, Sl, x0, x0 + V * tb[-1])
+    return (hq, lidx, Zs, Sl, sid, isg[1:].copy(), tb, RZ, RS, float(V))
+
+
+def _merge(model, packed, lists, grid, span, h_max, x0, V, e):
+    """The pieces of the merged instant lists ``lists`` (grid lists flagged in ``grid``) on
+    ``[0, span]``, split to ``h_max`` (:func:`bumpsim.integrators._exact_kernel.build_pieces`,
+    ``x0`` [m] and ``V`` [m/s] placing the tyres): ``(tb, isg, h, loc, Zs, Sl, sid, quanta,
+    counts)`` trimmed to the pieces made."""
+    nt = model.nt
+    rx, rz, rs, rlo, rhi = packed
     sizes = np.array([a.size for a in lists], dtype=np.int64)
     llo = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
-    lhi = llo + sizes
-    tl = np.concatenate(lists)
-    room = int(sizes.sum()) + int(math.ceil(t_end / model.h_max)) + 4
+    room = int(sizes.sum()) + 4
+    if math.isfinite(h_max):
+        room += int(math.ceil(span / h_max))
     tb = np.empty(room)
     isg = np.empty(room, dtype=np.bool_)
     hq = np.empty(room)
@@ -365,26 +383,30 @@ def _pieces(model, roads, V, x0, t_end, t_grid=None, edges=None):
     sid = np.empty((room, nt), dtype=np.int64)
     qtab = np.empty(64, dtype=np.int64)
     qcnt = np.empty(64, dtype=np.int64)
-    npc, nq = _k.build_pieces(tl, llo, lhi, np.array(grid, dtype=np.bool_), float(t_end),
-                              model.h_max, float(x0), float(V), rx, rz, rs, rlo, rhi, toff,
+    npc, nq = _k.build_pieces(np.concatenate(lists), llo, llo + sizes,
+                              np.array(grid, dtype=np.bool_), float(span), float(h_max),
+                              float(x0), float(V), rx, rz, rs, rlo, rhi, model.toff,
                               e if e.size else np.zeros(1), tb, isg, hq, loc, Zs, Sl, sid,
                               qtab, qcnt)
-    local = model.length_map(qtab[:nq], qcnt[:nq])
-    lidx = np.append(local, -1)[loc[:npc]]
-    hq = hq[:npc]
-    cached = lidx >= 0
-    hq[cached] = qtab[loc[:npc][cached]] * H_QUANTUM
-    tb = tb[:npc + 1]
+    return (tb[:npc + 1], isg[:npc + 1], hq[:npc], loc[:npc], Zs[:npc], Sl[:npc], sid[:npc],
+            qtab[:nq], qcnt[:nq])
+
+
+def _row_roads(model, packed, Zs, Sl, x_first, x_last):
+    """Road and slope under each tyre at every piece start and at the end, for the rows: the
+    pieces' own, but at the first and the last instant by the Newmark kernel's rule
+    (:func:`_road_at`; the front axle at ``x_first`` and ``x_last`` [m])."""
+    rx, rz, rs, rlo, rhi = packed
+    npc, nt = Zs.shape
     RZ = np.empty((npc + 1, nt))
     RS = np.empty((npc + 1, nt))
-    RZ[:npc] = Zs[:npc]
-    RS[:npc] = Sl[:npc]
+    RZ[:npc] = Zs
+    RS[:npc] = Sl
     for i in range(nt):
         px, pz, ps = rx[rlo[i]:rhi[i]], rz[rlo[i]:rhi[i]], rs[rlo[i]:rhi[i] - 1]
-        RZ[0, i], RS[0, i] = _road_at(px, pz, ps, x0 - toff[i])
-        RZ[npc, i], RS[npc, i] = _road_at(px, pz, ps, x0 + V * tb[-1] - toff[i])
-    return (hq, lidx, Zs[:npc], Sl[:npc], sid[:npc], isg[1:npc + 1].copy(), tb, RZ, RS,
-            float(V))
+        RZ[0, i], RS[0, i] = _road_at(px, pz, ps, x_first - model.toff[i])
+        RZ[npc, i], RS[npc, i] = _road_at(px, pz, ps, x_last - model.toff[i])
+    return RZ, RS
 
 
 ROAD_PIECES = 4
@@ -405,39 +427,16 @@ class _RoadPieces:
         e = np.zeros(0) if edges is None else np.ascontiguousarray(edges, dtype=float)
         if e.size:
             lists += [e + (toff[i] - x0) for i in range(nt)]
-        sizes = np.array([a.size for a in lists], dtype=np.int64)
-        llo = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
-        room = int(sizes.sum()) + 4
-        tb = np.empty(room)
-        isg = np.empty(room, dtype=np.bool_)
-        hx = np.empty(room)
-        loc = np.empty(room, dtype=np.int64)
-        Zs = np.empty((room, nt))
-        Sl = np.empty((room, nt))
-        sid = np.empty((room, nt), dtype=np.int64)
-        qtab = np.empty(64, dtype=np.int64)
-        qcnt = np.empty(64, dtype=np.int64)
+        packed = (rx, rz, rs, rlo, rhi)
         # "time" in the merge is the distance travelled (unit speed), no split
-        npc, nq = _k.build_pieces(np.concatenate(lists), llo, llo + sizes,
-                                  np.zeros(len(lists), dtype=np.bool_), dist, np.inf,
-                                  float(x0), 1.0, rx, rz, rs, rlo, rhi, toff,
-                                  e if e.size else np.zeros(1), tb, isg, hx, loc, Zs, Sl,
-                                  sid, qtab, qcnt)
-        self.xb = tb[:npc + 1].copy()
-        self.hx = hx[:npc].copy()
-        self.hx_max = float(self.hx.max()) if npc else 0.0
-        self.loc = loc[:npc].copy()
-        self.qx = qtab[:nq].copy()
-        self.counts = qcnt[:nq].copy()
-        self.Zs, self.Sl, self.sid = Zs[:npc].copy(), Sl[:npc].copy(), sid[:npc].copy()
-        self.grid_end = isg[1:npc + 1].copy()
-        self.RZ = np.empty((npc + 1, nt))
-        self.RS = np.empty((npc + 1, nt))
-        self.RZ[:npc] = self.Zs
-        self.RS[:npc] = self.Sl
-        for i in range(nt):
-            px, pz, ps = rx[rlo[i]:rhi[i]], rz[rlo[i]:rhi[i]], rs[rlo[i]:rhi[i] - 1]
-            self.RZ[npc, i], self.RS[npc, i] = _road_at(px, pz, ps, x0 + self.xb[-1] - toff[i])
+        tb, isg, hx, loc, Zs, Sl, sid, qtab, qcnt = _merge(
+            model, packed, lists, [False] * len(lists), dist, np.inf, x0, 1.0, e)
+        self.xb, self.hx, self.loc = tb, hx, loc
+        self.hx_max = float(hx.max()) if hx.size else 0.0
+        self.qx, self.counts = qtab, qcnt
+        self.Zs, self.Sl, self.sid = Zs, Sl, sid
+        self.grid_end = isg[1:].copy()
+        self.RZ, self.RS = _row_roads(model, packed, Zs, Sl, x0, x0 + tb[-1])
         self.roads = [(x, z) for x, z in roads]      # held: the key is their identity
 
     def at_speed(self, model, V):
