@@ -126,10 +126,13 @@ def test_sigkill_of_the_main_process_leaves_no_live_child(tmp_path):
             os.killpg(proc.pid, signal.SIGKILL)
         except ProcessLookupError:
             pass
-    # the folder is consistent: whatever was committed verifies
+    # the folder is consistent: whatever was committed verifies. A chunk file renamed into
+    # place just before the kill, whose manifest line was not written yet, is verified and
+    # adopted by the resume (commits go one at a time: at most one such chunk)
     done = finished_chunks(out)
     res = run_study(study_from_dict_from(out), out, workers=1, plots=False)
-    assert res.n_skipped == len(done) and res.complete
+    assert res.complete
+    assert len(done) <= res.n_skipped <= len(done) + 1
 
 
 def study_from_dict_from(out):
