@@ -604,6 +604,17 @@ def add_candidate(nc, t, slot, h, hi, lo, y, cy, ci, cf, acc, Fst, FK, pc, dc, r
     return nc + 1
 
 
+@njit(**_JIT)
+def slot_of(slot, nc, c, st, dm, keys, meta, have, Minv, Kb, Cb, tdof, Kt, Ct, Fst, eg, ecb,
+            ekb, ecr, ekr, edc, Abar, FK, Ks, Cs, fsc, r, r2, n, cy, ci, cf, acc, pc, dc, rts):
+    """:func:`find_slot` in the march: a full cache may evict a slot that candidates refer to,
+    so they are evaluated first. Returns the slot and the candidates left."""
+    if meta[0] >= keys.shape[0]:
+        nc = flush_candidates(nc, cy, ci, cf, acc, Fst, FK, pc, dc, rts)
+    return find_slot(slot, c, st, dm, keys, meta, have, Minv, Kb, Cb, tdof, Kt, Ct, Fst, eg,
+                     ecb, ekb, ecr, ekr, edc, Abar, FK, Ks, Cs, fsc, r, r2, n), nc
+
+
 @njit(**_JIT_INLINE)
 def frange(FK, slot, f, y, y1, L):
     """Range of the cubic Hermite interpolant of functional ``f`` on a piece of length ``L``
@@ -675,12 +686,9 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
         for guard in range(MAX_SWITCHES_PER_PIECE + 1):
             # ---- the switch state's slot (looked up only after a switch)
             if dirty:
-                if meta[0] >= keys.shape[0]:
-                    # a new state may evict a slot that candidates refer to
-                    nc = flush_candidates(nc, cy, ci, cf, acc, Fst, FK, pc, dc, rts)
-                slot = find_slot(slot, c, st, dm, keys, meta, have, Minv, Kb, Cb, tdof, Kt,
-                                 Ct, Fst, eg, ecb, ekb, ecr, ekr, edc, Abar, FK, Ks, Cs, fsc,
-                                 r, r2, n)
+                slot, nc = slot_of(slot, nc, c, st, dm, keys, meta, have, Minv, Kb, Cb, tdof,
+                                   Kt, Ct, Fst, eg, ecb, ekb, ecr, ekr, edc, Abar, FK, Ks, Cs,
+                                   fsc, r, r2, n, cy, ci, cf, acc, pc, dc, rts)
                 dirty = False
             whole = a == 0.0 and li >= 0
             # ---- end of the piece (or of its remainder)
@@ -883,11 +891,9 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
             dirty = True
             if rows:
                 # the row is written in the new state
-                if meta[0] >= keys.shape[0]:
-                    nc = flush_candidates(nc, cy, ci, cf, acc, Fst, FK, pc, dc, rts)
-                slot = find_slot(slot, c, st, dm, keys, meta, have, Minv, Kb, Cb, tdof, Kt,
-                                 Ct, Fst, eg, ecb, ekb, ecr, ekr, edc, Abar, FK, Ks, Cs, fsc,
-                                 r, r2, n)
+                slot, nc = slot_of(slot, nc, c, st, dm, keys, meta, have, Minv, Kb, Cb, tdof,
+                                   Kt, Ct, Fst, eg, ecb, ekb, ecr, ekr, edc, Abar, FK, Ks, Cs,
+                                   fsc, r, r2, n, cy, ci, cf, acc, pc, dc, rts)
                 dirty = False
                 write_row(mrow, tb[j] + b, y, c, st, True, Abar, slot, yd0, n, tdof, Kt, Ct,
                           Fst, V, T_, Q, QD, QDD, ZR, SR, FC, CT, ES, SW)
