@@ -17,7 +17,9 @@ from study_helpers import grid_toml, start_study
 
 psutil = pytest.importorskip("psutil")
 
-STUDY = grid_toml("signals", realisations=40, seed=3)
+#: 640 crossings: the main process runs chunks itself while the pool starts (1-2 s cold), so
+#: the study must last well beyond the start-up for a signal to land mid-run
+STUDY = grid_toml("signals", realisations=160, seed=3)
 
 
 def start(tmp_path, out):

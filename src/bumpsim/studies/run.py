@@ -678,6 +678,25 @@ def run_chunks(study: Study, chunks, encode=True) -> list:
 TASK_SECONDS = 1.0
 
 
+class _Starter(threading.Thread):
+    """The thread starting a process pool: ``start_pool()`` returns ``(ready, tasks)``
+    (futures), kept with the exception it raised, if any."""
+
+    def __init__(self, start_pool):
+        super().__init__(name="bumpsim-pool-start", daemon=True)
+        self._start_pool = start_pool
+        self.done = threading.Event()
+        self.ready, self.tasks, self.error = [], [], None
+
+    def run(self):
+        try:
+            self.ready, self.tasks = self._start_pool()
+        except BaseException as exc:  # noqa: BLE001 - re-raised in the main thread
+            self.error = exc
+        finally:
+            self.done.set()
+
+
 class Executor:
     """Runs chunks on this process, on a local process pool or on Dask, and is kept for every
     batch of a study (the pool is started once).
@@ -730,26 +749,35 @@ class Executor:
         return self.workers
 
     # -- start-up
-    def _start_pool(self):
-        t0 = time.perf_counter()
+    def _start_pool(self, first_tasks):
+        """Start the pool and its workers, then submit the tasks ``first_tasks()`` returns
+        (a list of ``(function, *args)``); returns the futures of the workers' first task
+        and of those tasks.
+
+        Run by a thread of its own (:meth:`_map_pool`): a worker's start waits until the
+        forkserver has imported bumpsim and loaded the kernels (1-2 s cold), and this thread
+        waits for it while the main thread runs chunks. No Python signal handler runs here
+        (only the main thread runs them), so the start-up cannot be interrupted half-way.
+        """
         ctx = mp.get_context("forkserver")
         ctx.set_forkserver_preload(["bumpsim.studies", "bumpsim.studies._forkserver_warm"])
-        # the forkserver and the resource tracker are started with SIGINT blocked (the mask
-        # is inherited across exec): a Ctrl-C during their start-up reaches this process only
+        # the forkserver and the resource tracker are started with SIGINT blocked in this
+        # thread (the mask is inherited across exec): a Ctrl-C during their start-up reaches
+        # the main process only
         from multiprocessing import forkserver, resource_tracker
-        with self.deferred():
-            resource_tracker.ensure_running()   # masks SIGINT itself, unmasks it when done
-            old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-            try:
-                forkserver.ensure_running()
-                self.pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
-                                                initializer=_init_worker,
-                                                initargs=(os.getpid(),))
-            finally:
-                signal.pthread_sigmask(signal.SIG_SETMASK, old)
-            # one task per worker starts them all (a fork each, from the warm server)
-            ready = [self.pool.submit(os.getpid) for _ in range(self.workers)]
-        return t0, ready
+        resource_tracker.ensure_running()   # masks SIGINT itself, unmasks it when done
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            forkserver.ensure_running()
+            pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
+                                       initializer=_init_worker, initargs=(os.getpid(),))
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        self.pool = pool
+        # one task per worker starts them all (a fork each, from the warm server); the first
+        # tasks wait in the pool's queue behind them
+        ready = [pool.submit(os.getpid) for _ in range(self.workers)]
+        return ready, [pool.submit(*task) for task in first_tasks()]
 
     def _start_dask(self):
         from ._preload import register_dask_plugin
@@ -819,17 +847,7 @@ class Executor:
         try:
             live = []
             if self.pool is None:
-                t0, ready = self._start_pool()
-                # the first tasks wait in the pool's queue, so that each worker starts on one
-                # the moment it is up; while the pool starts (its server imports bumpsim and
-                # loads the kernels, then forks the workers), this process runs chunks itself,
-                # from the other end of the list
-                while pending and len(live) < 2 * threads:
-                    live.append(submit(pending))
-                while pending and not all(f.done() for f in ready):
-                    self._run_here(study, pending.pop(), on_result, encode)
-                wait(ready)
-                self.startup_seconds += time.perf_counter() - t0
+                live = self._map_while_starting(study, pending, on_result, encode)
             for fut in _windowed(pending, 2 * threads, submit, completed, live):
                 results = fut.result()
                 self._account(results)
@@ -838,6 +856,46 @@ class Executor:
         except BaseException:
             self.close(kill=True)
             raise
+
+    def _map_while_starting(self, study, pending, on_result, encode):
+        """Start the pool from a thread of its own (:meth:`_start_pool`) and run chunks in
+        this process, from the back of ``pending``, until the workers are up; the thread
+        queues the first tasks from the front. Returns the futures of those tasks.
+
+        When this thread stops on an exception (a signal, a failing chunk), it first waits for
+        the start-up thread, so that the pool it started can be stopped."""
+        from concurrent.futures import wait
+        t0 = time.perf_counter()
+        lock = threading.Lock()        # the thread takes from the front, this one the back
+        threads = self.workers
+
+        def first_tasks():
+            tasks = []
+            with lock:
+                while pending and len(tasks) < 2 * threads:
+                    tasks.append((run_chunks, study, self._take(pending, threads), encode))
+            self.n_tasks += len(tasks)
+            return tasks
+
+        starter = _Starter(lambda: self._start_pool(first_tasks))
+        starter.start()
+        try:
+            while not (starter.done.is_set() and (starter.error is not None
+                                                  or all(f.done() for f in starter.ready))):
+                with lock:
+                    chunk = pending.pop() if pending else None
+                if chunk is None:
+                    break
+                self._run_here(study, chunk, on_result, encode)
+        except BaseException:
+            starter.join()
+            raise
+        starter.join()
+        if starter.error is not None:
+            raise starter.error
+        wait(starter.ready)
+        self.startup_seconds += time.perf_counter() - t0
+        return starter.tasks
 
     def _map_dask(self, study, pending, on_result, encode):
         from distributed import wait as dask_wait
