@@ -74,7 +74,7 @@ def test_taylor_propagator_equals_scipy_expm(state):
     model.length_map(np.array([1]), np.array([99]))
     T, T2 = model._scratch[3:5]
     kernel.build_prop(slot, 0, h, model.Abar, model.FK, model.P, model.I1, model.GR,
-                      kernel.GL4_X, model.tdof, T, T2, s.n_dof)
+                      kernel.HL_X, model.tdof, T, T2, s.n_dof)
     A = model.Abar[slot]
     want = expm(A * h)
     n2 = 2 * s.n_dof
@@ -98,6 +98,41 @@ def test_taylor_propagator_equals_scipy_expm(state):
 
 
 # --------------------------------------------------------------------------- closed forms
+def _whole_piece_rule(g, dg, h):
+    """The kernel's quadrature of F^2 and F^4 on a whole piece [0, h]."""
+    x = kernel.HL_X * h
+    return h * (kernel.HL_E * (g(0.0) + g(h)) + kernel.HL_D * h * (dg(0.0) - dg(h))
+                + kernel.HL_W @ g(x))
+
+
+@pytest.mark.parametrize("degree", range(9), ids=[f"x^{k}" for k in range(9)])
+def test_whole_piece_quadrature_is_exact_to_degree_seven(degree):
+    # closed form: int_0^h x^k dx = h^(k+1) / (k+1); the rule's first error is at degree 8,
+    # h^9 g^(8) (1/sqrt 7 nodes, end derivatives): 1.41e-9 h^9 8! for x^8 on [0, h]
+    h = 0.7
+    got = _whole_piece_rule(lambda x: np.asarray(x, float) ** degree,
+                            lambda x: degree * np.asarray(x, float) ** (degree - 1) if degree
+                            else 0.0 * np.asarray(x, float), h)
+    want = h ** (degree + 1) / (degree + 1)
+    if degree <= 7:
+        assert got == pytest.approx(want, rel=1e-14, abs=1e-16)
+    else:
+        assert (want - got) == pytest.approx(0.029025 / 2 ** 9 * h ** 9, rel=1e-3)
+
+
+def test_whole_piece_quadrature_of_an_oscillating_force():
+    # F^4 of a force oscillating at the wheel-hop frequency (74 rad/s, amplitude 0.5 Fst) over
+    # the 3 ms pieces of 60 km/h: within 1e-12 of the closed-form integral
+    w, A, h = 74.0, 0.5, 0.05 / (60 / 3.6)
+    F = lambda t: 1.0 + A * np.sin(w * np.asarray(t, float))       # noqa: E731
+    dF = lambda t: A * w * np.cos(w * np.asarray(t, float))          # noqa: E731
+    got = _whole_piece_rule(lambda t: F(t) ** 4, lambda t: 4 * F(t) ** 3 * dF(t), h)
+    ts = np.linspace(0.0, h, 20001)
+    from scipy.integrate import simpson
+    want = simpson(F(ts) ** 4, x=ts)
+    assert got == pytest.approx(want, rel=1e-12)
+
+
 def test_quarter_car_free_response_matches_the_eigen_solution():
     # a damped quarter car released from a small deflection on a flat road (tyre always in
     # contact): x(t) = V exp(L t) V^-1 x0 from the eigen-decomposition of the state matrix

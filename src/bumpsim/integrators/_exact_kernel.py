@@ -59,11 +59,16 @@ NEED_ROOM = 1
 _JIT = dict(cache=True, error_model="numpy", _nrt=False, fastmath={"reassoc", "contract"})
 _JIT_INLINE = dict(_JIT, inline="always")
 
-# Gauss-Legendre rule on [0, 1] used for the integrals of F^2 and F^4 on whole pieces (4 nodes:
-# exact to degree 7) and on partial pieces (8 nodes, on the Taylor polynomial)
-_GL4_X, _GL4_W = np.polynomial.legendre.leggauss(4)
-GL4_X = 0.5 * (_GL4_X + 1.0)
-GL4_W = 0.5 * _GL4_W
+# Quadrature of F^2 and F^4 on a whole piece [0, h]: the Lobatto rule with end derivatives,
+#   int_0^h g = h [HL_E (g(0) + g(h)) + HL_D h (g'(0) - g'(h)) + HL_W (g(x1 h) + g(x2 h))],
+# x = (1 -+ 1/sqrt 7) / 2, exact to degree 7 like 4-point Gauss-Legendre (its error constant is
+# 2.5 times Gauss-Legendre's), with two interior nodes instead of four: the end values and
+# rates of F are exact and known anyway (the event test). Partial pieces: 8-point
+# Gauss-Legendre on the Taylor polynomial.
+HL_X = np.array([0.5 * (1.0 - 1.0 / np.sqrt(7.0)), 0.5 * (1.0 + 1.0 / np.sqrt(7.0))])
+HL_W = np.full(2, 49.0 / 135.0)
+HL_E = 37.0 / 270.0
+HL_D = 1.0 / 180.0
 _GL8_X, _GL8_W = np.polynomial.legendre.leggauss(8)
 GL8_X = 0.5 * (_GL8_X + 1.0)
 GL8_W = 0.5 * _GL8_W
@@ -134,8 +139,8 @@ def build_state(slot, c, st, dm, Minv, Kb, Cb, tdof, Kt, Ct, Fst, eg, ecb, ekb, 
 @njit(**_JIT)
 def build_prop(slot, li, h, Abar, FK, P, I1, GR, glx, tdof, T, T2, n):
     """Propagator ``P[slot, li] = e^{Abar h}[:2n]`` (Taylor sum), the row of the force integral
-    ``I1[slot, li, i] = c_i int_0^h e^{Abar s} ds`` and the force rows at the Gauss nodes
-    ``GR[slot, li, k, i] = c_i e^{Abar h x_k}`` of every tyre, from the force's Taylor rows
+    ``I1[slot, li, i] = c_i int_0^h e^{Abar s} ds`` and the force rows at the interior
+    quadrature nodes ``x_k`` (``glx``, :data:`HL_X`) ``GR[slot, li, k, i] = c_i e^{Abar h x_k}`` of every tyre, from the force's Taylor rows
     ``FK[slot, i, k] = c_i Abar^k / k!`` (:func:`build_fk`)."""
     m = Abar.shape[1]
     nt = tdof.shape[0]
@@ -731,6 +736,8 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
                     d1 = fdot(FK, slot, t, 1, y1)
                     frng[4, t] = f1
                     frng[5, t] = d1
+                    frng[8, t] = f0
+                    frng[9, t] = d0
                     # a cheap enclosure of the Hermite range; the range itself only where the
                     # enclosure says an event or a metric may need it
                     lo, hi = hermite_bounds(f0, d0, f1, d1, L)
@@ -856,8 +863,16 @@ def march(j0, npieces, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
                     for k in range(m):
                         s1 += I1[slot, li, t, k] * y[k]
                     acc[t, 0] += s1
-                    s2 = 0.0
-                    s4 = 0.0
+                    # the rule's end terms from the exact end values and rates
+                    f0 = frng[8, t]
+                    d0 = frng[9, t]
+                    f1 = frng[4, t]
+                    d1 = frng[5, t]
+                    q0 = f0 * f0
+                    q1 = f1 * f1
+                    s2 = HL_E * (q0 + q1) + HL_D * h * 2.0 * (f0 * d0 - f1 * d1)
+                    s4 = HL_E * (q0 * q0 + q1 * q1) + HL_D * h * 4.0 * (q0 * f0 * d0
+                                                                         - q1 * f1 * d1)
                     for g in range(glx.shape[0]):
                         f = 0.0
                         for k in range(m):

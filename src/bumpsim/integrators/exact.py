@@ -168,7 +168,7 @@ class ExactModel:
     # ------------------------------------------------------------------ caches
     def _alloc(self, nlen):
         m, n, nt = self.m, self.n, self.nt
-        ng = _k.GL4_X.size
+        ng = _k.HL_X.size
         old = getattr(self, "have", None)
         have = np.zeros((CACHE_SLOTS, nlen), dtype=np.bool_)
         P = np.zeros((CACHE_SLOTS, nlen, 2 * n, m))
@@ -253,7 +253,7 @@ class ExactModel:
         st[(self.ekr > 0) & (s0 < -self.ecr)] = -1
         dm = np.zeros(ne, dtype=np.int64)
         evtrig = np.zeros(nt + 3 * ne, dtype=np.bool_)
-        frng = np.zeros((8, nt))
+        frng = np.zeros((10, nt))
         cand = (np.zeros((CANDIDATES, m)), np.zeros((CANDIDATES, 2), dtype=np.int64),
                 np.zeros((CANDIDATES, 3)))
         acc = np.zeros((nt, 6))
@@ -277,7 +277,7 @@ class ExactModel:
             status = _k.march(j, hlen.size, hlen, lidx, Zs, Sl, sid, grid_end, tb, RZ, RS, V,
                               self.Minv, self.Kb, self.Cb, self.tdof, self.Kt, self.Ct,
                               self.Fst, *self._elements, self.keys, self.meta, self.Abar,
-                              self.FK, self.have, self.P, self.I1, self.GR, _k.GL4_X, _k.GL4_W,
+                              self.FK, self.have, self.P, self.I1, self.GR, _k.HL_X, _k.HL_W,
                               *work, Ks, Cs, f, T, T2, r, r2,
                               c, armed, st, dm, evtrig, frng, *cand, acc, dseg, nlift, ist,
                               bool(rows), *out, *ev, tag)
