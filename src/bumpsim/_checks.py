@@ -112,9 +112,10 @@ def run_grid(x_start, x_end, speed, dt) -> tuple[float, np.ndarray]:
     return t_end, time_grid(t_end, dt)
 
 
-def finite_table(df, what) -> None:
+def finite_table(df, what, first_row=1) -> None:
     """Refuse a table with a non-finite number before it is written: InputError naming
-    ``what`` (the file), the column and the first bad row."""
+    ``what`` (the file), the column and the first bad row (``first_row``: the number of the
+    table's first row in the file, for a table written in parts)."""
     import pandas as pd
     for col in df.columns:
         s = df[col]
@@ -125,7 +126,7 @@ def finite_table(df, what) -> None:
         if bad.any():
             i = int(np.argmax(bad))
             raise InputError(f"{what}: column {col} holds a non-finite value ({float(v[i])!r}) in "
-                             f"row {i + 1}; nothing was written")
+                             f"row {i + first_row}; nothing was written")
 
 
 def finite_mapping(data, what, path="") -> None:

@@ -28,7 +28,8 @@ from .crossing import crossing_rows
 from .spec import Study
 from .traffic import (MAX_SCENARIO_CROSSINGS, batch_draws, batch_plan, batch_size,
                       max_batches)
-from .traffic_aggregate import (CRITERIA, band_table, crossing_flags, strata_table,
+from .storage import Manifest
+from .traffic_aggregate import (CRITERIA, StratumCounts, as_counts, band_table, strata_table,
                                 traffic_markdown, traffic_table, write_csv_with_units)
 
 __all__ = ["TrafficChunk", "plan_fleet_chunks", "run_fleet_study", "fleet_status",
@@ -83,28 +84,35 @@ def batch_chunks(study: Study, scenario: int, batch: int, plan=None) -> list:
             for k0 in range(0, bs, step)]
 
 
-def stratum_counts(study: Study, rows: pd.DataFrame, scenario: int, batches: int) -> list:
+def _scenario_counts(study: Study, data, scenario: int, batches: int) -> StratumCounts:
+    """The counts of batches ``0 .. batches - 1`` of a scenario, from rows or counts."""
+    ir, io = scenarios(study)[scenario]
+    return as_counts(data).select(study.roughness[ir], study.obstacles[io].label, batches)
+
+
+def stratum_counts(study: Study, rows, scenario: int, batches: int) -> list:
     """Per stratum of the fleet (order of :meth:`.traffic.Fleet.strata`), over batches
     ``0 .. batches - 1`` of a scenario: ``n`` crossings and ``k``, the crossings meeting each
-    criterion of :data:`.traffic_aggregate.CRITERIA`."""
+    criterion of :data:`.traffic_aggregate.CRITERIA`.
+
+    ``rows``: the rows of the study, or their counts (:class:`.traffic_aggregate.StratumCounts`).
+    """
     fleet = study.fleet
-    ir, io = scenarios(study)[scenario]
-    sub = rows[(rows["roughness"] == study.roughness[ir])
-               & (rows["obstacle"] == study.obstacles[io].label) & (rows["batch"] < batches)]
-    per = crossing_flags(sub)
-    g = per.groupby(["vehicle", "speed_band"])
-    n = g.size()
-    k = {c: g[c].sum() for c in CRITERIA}
+    t = _scenario_counts(study, rows, scenario, batches).table
+    per = t.groupby(["vehicle", "speed_band"])[["n", *CRITERIA]].sum()
     out = []
     for iv, ih, _ in fleet.strata():
         key = (fleet.classes[iv].name, ih)
-        out.append({"n": int(n.get(key, 0)), "k": [int(k[c].get(key, 0)) for c in CRITERIA]})
+        line = per.loc[key] if key in per.index else None
+        out.append({"n": int(line["n"]) if line is not None else 0,
+                    "k": [int(line[c]) if line is not None else 0 for c in CRITERIA]})
     return out
 
 
-def next_plan(study: Study, rows: pd.DataFrame, scenario: int, batch: int):
+def next_plan(study: Study, rows, scenario: int, batch: int):
     """The strata of batch ``batch`` of a scenario when the allocation depends on the batches
-    before it (``monte_carlo.allocation = "neyman"``), from their rows; None otherwise."""
+    before it (``monte_carlo.allocation = "neyman"``), from their rows or counts; None
+    otherwise."""
     fleet = study.fleet
     if not fleet.mc.stratified or fleet.mc.allocation == "proportional":
         return None
@@ -171,8 +179,11 @@ def _widest(table: pd.DataFrame):
     return best
 
 
-def fleet_status(study: Study, rows: pd.DataFrame, scenario: int, batches_done: int) -> dict:
+def fleet_status(study: Study, rows, scenario: int, batches_done: int) -> dict:
     """Whether a scenario stops after ``batches_done`` complete batches, and why, in words.
+
+    ``rows``: the rows of the study, or their counts (:class:`.traffic_aggregate.StratumCounts`,
+    what a running study keeps).
 
     Returns
     -------
@@ -184,10 +195,8 @@ def fleet_status(study: Study, rows: pd.DataFrame, scenario: int, batches_done: 
     fleet = study.fleet
     ir, io = scenarios(study)[scenario]
     rough, obst = study.roughness[ir], study.obstacles[io].label
-    sub = rows[(rows["roughness"] == rough) & (rows["obstacle"] == obst)
-               & (rows["batch"] < batches_done)]
     n = batches_done * batch_size(fleet)
-    table = traffic_table(sub, fleet)
+    table = traffic_table(_scenario_counts(study, rows, scenario, batches_done), fleet)
     h, crit, group = _widest(table)
     target = fleet.mc.target_halfwidth
     where = f"roughness {rough}, obstacle {obst}"
@@ -222,6 +231,25 @@ def fleet_status(study: Study, rows: pd.DataFrame, scenario: int, batches_done: 
 
 
 # ----------------------------------------------------------------------------- running
+def _chunk_paths(out, chunks, manifest=None) -> list:
+    """The files of ``chunks`` that exist, in the given order (the manifest's record of a
+    chunk names its file; a chunk without one, its usual name)."""
+    out = Path(out)
+    entries = manifest.entries if manifest is not None else {}
+    paths = [out / entries.get(c.id, {}).get("file", _run._chunk_file(c.id)) for c in chunks]
+    return [p for p in paths if p.is_file()]
+
+
+def read_counts(paths) -> StratumCounts:
+    """The counts (:class:`.traffic_aggregate.StratumCounts`) of the rows of chunk files,
+    read in batches of whole chunks (:func:`bumpsim.studies.run._row_batches`): the memory
+    used is bounded by ``run.ROW_BATCH`` rows, not by the number of files."""
+    if not paths:
+        return StratumCounts.empty()
+    return StratumCounts.concat([StratumCounts.from_rows(rows)
+                                 for rows, _ in _run._row_batches(paths)])
+
+
 def run_fleet_study(study: Study, out, *, workers=None, scheduler=None, progress=False,
                     finish=True, plots=True, say=None):
     """Run (or resume) a fleet study into ``out``: the fleet counterpart of
@@ -231,6 +259,11 @@ def run_fleet_study(study: Study, out, *, workers=None, scheduler=None, progress
     ``n_crossings`` of the returned run is the number of crossings of the finished batches
     (the adaptive rule decides it); :func:`run_study` calls this for a study with
     ``[[fleet]]``.
+
+    After each batch only the chunk files of that batch are read, and reduced to the counts
+    the stop rule and the allocation need (:func:`read_counts`); these are kept from batch to
+    batch (their size depends on the strata and batches, not on the crossings). A resumed run
+    rebuilds them the same way, batch by batch, from the finished chunk files.
     """
     t_start = time.perf_counter()
     fleet = study.fleet
@@ -238,17 +271,19 @@ def run_fleet_study(study: Study, out, *, workers=None, scheduler=None, progress
     plan = plan_fleet_chunks(study)
     status = [None] * n_scen
     plans = [None] * n_scen        # strata of each scenario's next batch (Neyman allocation)
+    counts = [StratumCounts.empty() for _ in range(n_scen)]
     with _run.study_session(study, out, plan, workers=workers, scheduler=scheduler,
                             progress=progress, say=say) as session:
         for b in range(max_batches(fleet)):
             active = [s for s in range(n_scen) if status[s] is None or not status[s]["stop"]]
             if not active:
                 break
-            session.run([c for s in active for c in batch_chunks(study, s, b, plans[s])])
-            rows = _run.read_rows(session.out)
+            batch = {s: batch_chunks(study, s, b, plans[s]) for s in active}
+            session.run([c for s in active for c in batch[s]])
             for s in active:
-                status[s] = fleet_status(study, rows, s, b + 1)
-                plans[s] = next_plan(study, rows, s, b + 1)
+                counts[s] += read_counts(_chunk_paths(session.out, batch[s], session.manifest))
+                status[s] = fleet_status(study, counts[s], s, b + 1)
+                plans[s] = next_plan(study, counts[s], s, b + 1)
         complete = all(st is not None and st["stop"] for st in status)
         if complete and finish:
             with session.deferred():
@@ -259,38 +294,66 @@ def run_fleet_study(study: Study, out, *, workers=None, scheduler=None, progress
     return session.result(n_total, n_chunks, complete, t_start)
 
 
-def write_fleet_outputs(out, study: Study, status, *, plots=True) -> dict:
-    """rows.csv, traffic.csv, bands.csv, strata.csv, traffic.md, the band plots and
-    summary.json."""
-    out = Path(out)
-    rows = _run.read_rows(out)
-    keep = pd.Series(False, index=rows.index)
-    for st in status:
-        keep |= ((rows["roughness"] == st["roughness"]) & (rows["obstacle"] == st["obstacle"])
-                 & (rows["batch"] < st["batches"]))
-    rows = rows[keep].reset_index(drop=True)
-    # one row per tyre: two per half car, four per full car
+def _stream_fleet_rows(out, study: Study, paths, f):
+    """Write the rows of the chunk files ``paths`` (study order) as CSV text to ``f``, read in
+    batches of whole chunks; return ``(counts, n_rows, n_crossings, n_tyre_rows)``, the last
+    the rows the crossings' vehicles should have (one per tyre).
+
+    Raises InputError at the first non-finite number (naming the column and row)."""
+    from .._checks import finite_table
+    from ..escaping import csv_safe_frame
     tyres = {c.vehicle.name: study.tyres_of(c.vehicle) for c in study.fleet.classes}
-    per = rows.groupby("crossing")["vehicle"].first().map(tyres)
-    n_crossings = sum(st["crossings"] for st in status)
-    if len(per) != n_crossings or len(rows) != int(per.sum()):
-        raise InputError(f"{out}: the chunk files hold {len(rows)} rows of {len(per)} "
-                         f"crossings of the finished batches, expected {n_crossings} "
-                         f"crossings; use a new --out folder")
-    fleet = study.fleet
-    with atomic_path(out / "rows.csv") as tmp:
+    parts = []
+    n_rows = n_crossings = n_tyre_rows = 0
+    for rows, _ in _run._row_batches(paths):
+        if _run._has_non_finite(rows):
+            finite_table(rows, f"{out}/rows.csv", first_row=n_rows + 1)
+        per = rows.groupby("crossing", sort=False)["vehicle"].first().map(tyres)
+        n_tyre_rows += int(per.sum())
+        n_crossings += len(per)
+        parts.append(StratumCounts.from_rows(rows))
         # sampled speeds with every digit (shortest round-trip form): a crossing is rebuilt
         # from its row exactly; the metrics with 10 significant digits
-        rows.assign(speed_kmh=rows["speed_kmh"].map(lambda v: repr(float(v)))).to_csv(
-            tmp, index=False, float_format="%.10g")
-    traffic = traffic_table(rows, fleet)
-    bands = band_table(rows, fleet)
+        csv_safe_frame(rows.assign(speed_kmh=rows["speed_kmh"].map(lambda v: repr(float(v))))
+                       ).to_csv(f, index=False, header=n_rows == 0, float_format="%.10g")
+        n_rows += len(rows)
+    return StratumCounts.concat(parts), n_rows, n_crossings, n_tyre_rows
+
+
+def write_fleet_outputs(out, study: Study, status, *, plots=True) -> dict:
+    """rows.csv, traffic.csv, bands.csv, strata.csv, traffic.md, the band plots and
+    summary.json.
+
+    The chunk files of the finished batches (``status[s]["batches"]`` of scenario ``s``) are
+    read once, in study order and in batches of whole chunks (``run.ROW_BATCH`` rows):
+    ``rows.csv`` is written part by part and the tables are computed from the crossings'
+    counts (:class:`.traffic_aggregate.StratumCounts`), so the memory used does not grow
+    with the number of crossings. Nothing is written if the files do not hold exactly the
+    crossings of the finished batches (one row per tyre) or hold a non-finite number.
+    """
+    out = Path(out)
+    chunks = [c for s, st in enumerate(status) for b in range(st["batches"])
+              for c in batch_chunks(study, s, b)]
+    paths = _chunk_paths(out, chunks, Manifest(out).load())
+    if not paths:
+        raise InputError(f"no finished chunk in {out}")
+    n_crossings = sum(st["crossings"] for st in status)
+    with atomic_path(out / "rows.csv") as tmp:
+        with open(tmp, "w", newline="") as f:
+            counts, n_rows, n_seen, n_tyre_rows = _stream_fleet_rows(out, study, paths, f)
+        if n_seen != n_crossings or n_rows != n_tyre_rows:
+            raise InputError(f"{out}: the chunk files hold {n_rows} rows of {n_seen} "
+                             f"crossings of the finished batches, expected {n_crossings} "
+                             f"crossings; use a new --out folder")
+    fleet = study.fleet
+    traffic = traffic_table(counts, fleet)
+    bands = band_table(counts, fleet)
     with atomic_path(out / "traffic.csv") as tmp:
         write_csv_with_units(traffic, tmp)
     with atomic_path(out / "bands.csv") as tmp:
         write_csv_with_units(bands, tmp)
     with atomic_path(out / "strata.csv") as tmp:
-        write_csv_with_units(strata_table(rows, fleet), tmp)
+        write_csv_with_units(strata_table(counts, fleet), tmp)
     design = "plain random sampling"
     if fleet.mc.stratified:
         design = (f"stratified over vehicle class and speed band "
@@ -309,7 +372,7 @@ def write_fleet_outputs(out, study: Study, status, *, plots=True) -> dict:
         from ..output.traffic import write_band_figures
         files += write_band_figures(bands, out)
     summary = {"study_hash": study.hash, "n_crossings": int(n_crossings),
-               "n_rows": len(rows), "complete": True, "files": files,
+               "n_rows": n_rows, "complete": True, "files": files,
                "scenarios": [{k: st[k] for k in ("roughness", "obstacle", "batches",
                                                  "crossings", "reason", "widest_halfwidth",
                                                  "criterion", "group", "text",

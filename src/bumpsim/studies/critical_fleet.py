@@ -28,13 +28,11 @@ from __future__ import annotations
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field, replace
 
-import pandas as pd
-
 from ..errors import InputError
 from .adaptive import TrafficChunk, batch_chunks, scenarios
 from .critical import _check, _choice, scan_bisect
 from .traffic import max_batches
-from .traffic_aggregate import ALL_TRAFFIC, CRITERIA, traffic_table
+from .traffic_aggregate import ALL_TRAFFIC, CRITERIA, StratumCounts, traffic_table
 
 __all__ = ["fleet_speed_limit", "FleetSpeedLimit", "SPEED_MODELS", "DECISIONS"]
 
@@ -176,12 +174,14 @@ def fleet_speed_limit(study, *, target=0.01, criterion="field3", posted_kmh=None
             return cache[limit]
         fleet = study.fleet.transformed(**SPEED_MODELS[model](posted, limit))
         s = replace(study, fleet=fleet)
+        # each chunk's rows reduced to their counts as they arrive: the memory of a limit's
+        # evaluation does not grow with its crossings
         parts = []
         executor.map(s, [TrafficChunk(c.scenario, c.batch, c.k0, c.k1) for c in chunks],
-                     lambda r: parts.append(r["rows"]), encode=False)
+                     lambda r: parts.append(StratumCounts.from_rows(r["rows"])), encode=False)
         used["n"] += per_limit
-        rows = pd.concat(parts, ignore_index=True)
-        t = traffic_table(rows, fleet).set_index("group").loc[ALL_TRAFFIC]
+        counts = StratumCounts.concat(parts)
+        t = traffic_table(counts, fleet).set_index("group").loc[ALL_TRAFFIC]
         p, lo, hi = (float(t[f"p_{criterion}"]), float(t[f"p_{criterion}_low"]),
                      float(t[f"p_{criterion}_high"]))
         ok = (hi if decision == "upper" else p) <= target

@@ -30,7 +30,8 @@ import pandas as pd
 from .aggregate import CRITERIA, wilson_interval
 
 __all__ = ["stratified_share", "plain_share", "crossing_flags", "traffic_table", "band_table",
-           "strata_table",
+           "strata_table", "StratumCounts", "as_counts", "COUNT_KEYS", "exact_sum",
+           "exact_mean",
            "traffic_markdown", "write_csv_with_units", "UNITS", "ALL_TRAFFIC"]
 
 #: Group name of the whole traffic in :func:`traffic_table`.
@@ -125,34 +126,142 @@ def crossing_flags(rows: pd.DataFrame) -> pd.DataFrame:
     return out.reset_index()
 
 
-def _scenarios(per):
-    return list(dict.fromkeys(zip(per["roughness"], per["obstacle"])))
+# ----------------------------------------------------------------------------- count tables
+#: Key columns of a count table (:class:`StratumCounts`): one line per
+#: (scenario, batch, vehicle class, speed band) with crossings.
+COUNT_KEYS = ["roughness", "obstacle", "batch", "vehicle", "speed_band"]
+#: Binary exponent of the fixed point of :func:`exact_sum` (2**-1074: the smallest
+#: subnormal double, so that every finite double is an integer multiple of it).
+_FIXED = 1074
+
+
+def exact_sum(values) -> int:
+    """The exact sum of finite floats, as an integer multiple of ``2**-1074``.
+
+    Sums of these integers are exact whatever the order or grouping of the terms, so a mean
+    built from them (:func:`exact_mean`) does not depend on how the crossings were split into
+    chunks or batches.
+    """
+    total = 0
+    for v in values:
+        num, den = float(v).as_integer_ratio()         # den = 2**e, e <= 1074
+        total += num << (_FIXED + 1 - den.bit_length())
+    return total
+
+
+def exact_mean(total: int, n: int) -> float:
+    """``total * 2**-1074 / n`` correctly rounded (nan for ``n = 0``), ``total`` from
+    :func:`exact_sum`."""
+    return total / (int(n) << _FIXED) if n else float("nan")
+
+
+class StratumCounts:
+    """What the traffic estimators need of a fleet study's crossings, in a table whose size
+    depends on the numbers of scenarios, batches and strata, not on the crossings.
+
+    One line per (``roughness, obstacle, batch, vehicle, speed_band``) with crossings:
+    ``n`` (crossings [-]), per criterion ``c`` of :data:`CRITERIA` the crossings meeting it
+    on either axle (as :func:`crossing_flags` says) [-], and ``speed_sum``, the exact sum of
+    their speeds [km/h] (:func:`exact_sum`; the mean speeds of the band and strata tables).
+    Lines keep the order in which their keys first appear (scenarios in study order).
+
+    Build it from rows (:meth:`from_rows`, e.g. one batch of chunk files at a time) and add
+    tables with :meth:`concat`; the tables of :func:`traffic_table`, :func:`band_table` and
+    :func:`strata_table` computed from it are those of the rows themselves.
+    """
+
+    def __init__(self, table: pd.DataFrame):
+        self.table = table
+
+    @classmethod
+    def empty(cls) -> "StratumCounts":
+        cols = {k: pd.Series(dtype=object if k in ("roughness", "obstacle", "vehicle")
+                             else np.int64) for k in COUNT_KEYS + ["n", *CRITERIA]}
+        return cls(pd.DataFrame({**cols, "speed_sum": pd.Series(dtype=object)}))
+
+    @classmethod
+    def from_rows(cls, rows: pd.DataFrame) -> "StratumCounts":
+        """The counts of the crossings of ``rows`` (one row per crossing and tyre; every
+        crossing's rows together in one call)."""
+        if not len(rows):
+            return cls.empty()
+        per = crossing_flags(rows)
+        g = per.groupby(COUNT_KEYS, sort=False)
+        table = g.size().rename("n").to_frame()
+        for c in CRITERIA:
+            table[c] = g[c].sum().astype(np.int64)
+        table["speed_sum"] = g["speed_kmh"].agg(exact_sum).astype(object)
+        return cls(table.reset_index())
+
+    @classmethod
+    def concat(cls, parts) -> "StratumCounts":
+        """One table of the crossings of all ``parts`` (each crossing in one part only)."""
+        tables = [p.table for p in parts if len(p.table)]
+        if not tables:
+            return cls.empty()
+        both = pd.concat(tables, ignore_index=True)
+        g = both.groupby(COUNT_KEYS, sort=False)
+        table = g[["n", *CRITERIA]].sum()
+        table["speed_sum"] = g["speed_sum"].agg(lambda s: sum(s.tolist())).astype(object)
+        return cls(table.reset_index())
+
+    def __add__(self, other: "StratumCounts") -> "StratumCounts":
+        return StratumCounts.concat([self, other])
+
+    def __len__(self) -> int:
+        return len(self.table)
+
+    def select(self, roughness, obstacle, batches=None) -> "StratumCounts":
+        """The lines of one scenario (and of batches ``0 .. batches - 1``)."""
+        t = self.table
+        keep = (t["roughness"] == roughness) & (t["obstacle"] == obstacle)
+        if batches is not None:
+            keep &= t["batch"] < batches
+        return StratumCounts(t[keep].reset_index(drop=True))
+
+    def n_crossings(self) -> int:
+        return int(self.table["n"].sum())
+
+
+def as_counts(data) -> StratumCounts:
+    """``data`` itself if a :class:`StratumCounts`, else the counts of its rows."""
+    return data if isinstance(data, StratumCounts) else StratumCounts.from_rows(data)
+
+
+def _scenarios(t):
+    return list(dict.fromkeys(zip(t["roughness"], t["obstacle"])))
+
+
+def _speed_mean(t) -> float:
+    """Mean speed [km/h] of the crossings of count lines ``t``."""
+    return exact_mean(sum(t["speed_sum"].tolist()), int(t["n"].sum()))
 
 
 def _stratum_kn(sub, crit, batches):
-    """``(k, n)`` of one stratum's crossings ``sub``: totals, or with ``batches`` (a list of
-    batch numbers; an allocation that changes between batches) arrays over them."""
+    """``(k, n)`` of the count lines ``sub`` of one stratum: totals, or with ``batches`` (a
+    list of batch numbers; an allocation that changes between batches) arrays over them."""
     if batches is None:
-        return int(sub[crit].sum()), len(sub)
-    g = sub.groupby("batch")[crit]
-    return (g.sum().reindex(batches, fill_value=0).to_numpy(),
-            g.size().reindex(batches, fill_value=0).to_numpy())
+        return int(sub[crit].sum()), int(sub["n"].sum())
+    g = sub.groupby("batch")
+    return (g[crit].sum().reindex(batches, fill_value=0).to_numpy(),
+            g["n"].sum().reindex(batches, fill_value=0).to_numpy())
 
 
-def _batches(per, fleet):
-    """The batch numbers of ``per`` when the fleet's allocation changes between batches
-    (the estimator then works per batch, :func:`stratified_share`), else None."""
+def _batches(t, fleet):
+    """The batch numbers of the count lines ``t`` when the fleet's allocation changes between
+    batches (the estimator then works per batch, :func:`stratified_share`), else None."""
     if fleet.mc.stratified and fleet.mc.allocation != "proportional":
-        return sorted(set(per["batch"].tolist()))
+        return sorted(set(t.loc[t["n"] > 0, "batch"].tolist()))
     return None
 
 
-def _estimate(per, fleet, crit, classes, confidence):
-    """Share of ``crit`` among the crossings of ``classes`` (indices), by the fleet's design."""
+def _estimate(sc, fleet, crit, classes, confidence):
+    """Share of ``crit`` among the crossings of ``classes`` (indices) in the count lines
+    ``sc`` of one scenario, by the fleet's design."""
     names = [fleet.classes[i].name for i in classes]
-    sub = per[per["vehicle"].isin(names)]
+    sub = sc[sc["vehicle"].isin(names)]
     if not fleet.mc.stratified:
-        return plain_share(int(sub[crit].sum()), len(sub), confidence)
+        return plain_share(int(sub[crit].sum()), int(sub["n"].sum()), confidence)
     batches = _batches(sub, fleet)
     k, n, w = [], [], []
     groups = dict(iter(sub.groupby(["vehicle", "speed_band"])))
@@ -172,14 +281,14 @@ def _estimate(per, fleet, crit, classes, confidence):
     return stratified_share(k, n, w, confidence)
 
 
-def traffic_table(rows: pd.DataFrame, fleet, confidence=0.95) -> pd.DataFrame:
+def traffic_table(rows, fleet, confidence=0.95) -> pd.DataFrame:
     """Shares of crossings in field 3 and with lift-off, per vehicle class and for the whole
     traffic, per (roughness, obstacle) scenario.
 
     Parameters
     ----------
-    rows : pandas.DataFrame
-        The rows of a fleet study (one per crossing and axle).
+    rows : pandas.DataFrame or StratumCounts
+        The rows of a fleet study (one per crossing and axle), or their counts.
     fleet : Fleet
         The study's fleet (weights of the strata).
     confidence : float
@@ -193,16 +302,16 @@ def traffic_table(rows: pd.DataFrame, fleet, confidence=0.95) -> pd.DataFrame:
         ``p_c, p_c_low, p_c_high, halfwidth_c`` [-], ``variance_ratio_c`` [-] and, with a
         traffic volume, ``c_per_day, c_per_day_low, c_per_day_high`` [1/day].
     """
-    per = crossing_flags(rows)
+    t = as_counts(rows).table
     groups = [(ALL_TRAFFIC, list(range(len(fleet.classes))), 1.0)]
     groups += [(c.name, [i], c.share) for i, c in enumerate(fleet.classes)]
     out = []
-    for rough, obst in _scenarios(per):
-        sc = per[(per["roughness"] == rough) & (per["obstacle"] == obst)]
+    for rough, obst in _scenarios(t):
+        sc = t[(t["roughness"] == rough) & (t["obstacle"] == obst)]
         for name, members, share in groups:
             line = {"roughness": rough, "obstacle": obst, "group": name, "share": share,
-                    "n_crossings": int(sc["vehicle"].isin(
-                        [fleet.classes[i].name for i in members]).sum())}
+                    "n_crossings": int(sc.loc[sc["vehicle"].isin(
+                        [fleet.classes[i].name for i in members]), "n"].sum())}
             for crit in CRITERIA:
                 est = _estimate(sc, fleet, crit, members, confidence)
                 line.update({f"p_{crit}": est["p"], f"p_{crit}_low": est["low"],
@@ -218,13 +327,21 @@ def traffic_table(rows: pd.DataFrame, fleet, confidence=0.95) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-def band_table(rows: pd.DataFrame, fleet, confidence=0.95) -> pd.DataFrame:
+def band_table(rows, fleet, confidence=0.95) -> pd.DataFrame:
     """Contribution of each speed band to the traffic's risk, per (roughness, obstacle).
 
     For band ``h``: its share of the traffic ``W_h = sum_v share_v P_v(band h)``, the share of
     its crossings meeting each criterion (over all classes, with interval), and its
     contribution ``sum_v W_vh p_vh / p``: the fraction of the traffic's crossings meeting the
     criterion that happen in this band (plain sampling: ``k_h / k``).
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame or StratumCounts
+        The rows of a fleet study, or their counts.
+    fleet : Fleet
+    confidence : float
+        Confidence level of the intervals [-].
 
     Returns
     -------
@@ -234,11 +351,12 @@ def band_table(rows: pd.DataFrame, fleet, confidence=0.95) -> pd.DataFrame:
         ``p_c, p_c_low, p_c_high`` [-], ``contribution_c`` [-] (nan when no crossing meets
         it), and with a volume ``c_per_day`` [1/day].
     """
-    per = crossing_flags(rows)
+    t = as_counts(rows).table
     labels = fleet.bands.labels()
     out = []
-    for rough, obst in _scenarios(per):
-        sc = per[(per["roughness"] == rough) & (per["obstacle"] == obst)]
+    for rough, obst in _scenarios(t):
+        sc = t[(t["roughness"] == rough) & (t["obstacle"] == obst)]
+        n_sc = int(sc["n"].sum())
         w_vh = np.array([[c.share * (fleet.band_edges(iv)[ih + 1] - fleet.band_edges(iv)[ih])
                           for ih in range(fleet.bands.n)]
                          for iv, c in enumerate(fleet.classes)])
@@ -248,11 +366,11 @@ def band_table(rows: pd.DataFrame, fleet, confidence=0.95) -> pd.DataFrame:
                                      confidence)["p"]
         for ih in range(fleet.bands.n):
             band = sc[sc["speed_band"] == ih]
+            n_band = int(band["n"].sum())
             W_h = float(w_vh[:, ih].sum())
             line = {"roughness": rough, "obstacle": obst, "band": ih, "band_label": labels[ih],
-                    "traffic_share": W_h, "n_crossings": len(band),
-                    "mean_speed_kmh": float(band["speed_kmh"].mean()) if len(band)
-                    else float("nan")}
+                    "traffic_share": W_h, "n_crossings": n_band,
+                    "mean_speed_kmh": _speed_mean(band)}
             for crit in CRITERIA:
                 if fleet.mc.stratified and W_h > 0:
                     k, n, w = [], [], []
@@ -265,10 +383,11 @@ def band_table(rows: pd.DataFrame, fleet, confidence=0.95) -> pd.DataFrame:
                             w.append(w_vh[iv, ih])
                     est = stratified_share(k, n, w, confidence)
                     contrib_abs = W_h * est["p"]
-                elif len(band):
-                    est = plain_share(int(band[crit].sum()), len(band), confidence)
+                elif n_band:
+                    k_band = int(band[crit].sum())
+                    est = plain_share(k_band, n_band, confidence)
                     k_all = int(sc[crit].sum())
-                    contrib_abs = (int(band[crit].sum()) / len(sc)) if k_all else 0.0
+                    contrib_abs = (k_band / n_sc) if k_all else 0.0
                 else:
                     est = {"p": float("nan"), "low": float("nan"), "high": float("nan")}
                     contrib_abs = 0.0
@@ -283,9 +402,17 @@ def band_table(rows: pd.DataFrame, fleet, confidence=0.95) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-def strata_table(rows: pd.DataFrame, fleet, confidence=0.95) -> pd.DataFrame:
+def strata_table(rows, fleet, confidence=0.95) -> pd.DataFrame:
     """Every (vehicle class, speed band) of every scenario: its weight, the crossings run and
     the share of them meeting each criterion with Wilson's interval.
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame or StratumCounts
+        The rows of a fleet study, or their counts.
+    fleet : Fleet
+    confidence : float
+        Confidence level of the intervals [-].
 
     Returns
     -------
@@ -294,23 +421,22 @@ def strata_table(rows: pd.DataFrame, fleet, confidence=0.95) -> pd.DataFrame:
         the traffic in this class and band [-]), ``n_crossings``, ``mean_speed_kmh`` [km/h] and
         per criterion ``c``: ``k_c``, ``p_c, p_c_low, p_c_high`` [-].
     """
-    per = crossing_flags(rows)
+    t = as_counts(rows).table
     labels = fleet.bands.labels()
     out = []
-    for rough, obst in _scenarios(per):
-        sc = per[(per["roughness"] == rough) & (per["obstacle"] == obst)]
+    for rough, obst in _scenarios(t):
+        sc = t[(t["roughness"] == rough) & (t["obstacle"] == obst)]
         for iv, c in enumerate(fleet.classes):
             e = fleet.band_edges(iv)
             for ih in range(fleet.bands.n):
                 sub = sc[(sc["vehicle"] == c.name) & (sc["speed_band"] == ih)]
+                n = int(sub["n"].sum())
                 line = {"roughness": rough, "obstacle": obst, "group": c.name, "band": ih,
                         "band_label": labels[ih], "weight": c.share * (e[ih + 1] - e[ih]),
-                        "n_crossings": len(sub),
-                        "mean_speed_kmh": float(sub["speed_kmh"].mean()) if len(sub)
-                        else float("nan")}
+                        "n_crossings": n, "mean_speed_kmh": _speed_mean(sub)}
                 for crit in CRITERIA:
                     k = int(sub[crit].sum())
-                    est = plain_share(k, len(sub), confidence) if len(sub) else \
+                    est = plain_share(k, n, confidence) if n else \
                         {"p": float("nan"), "low": float("nan"), "high": float("nan")}
                     line.update({f"k_{crit}": k, f"p_{crit}": est["p"],
                                  f"p_{crit}_low": est["low"], f"p_{crit}_high": est["high"]})
