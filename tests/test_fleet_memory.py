@@ -249,3 +249,19 @@ def test_header_and_cells_of_rows_csv(streamed):
     assert list(back.columns) == list(rows.columns) and len(back) == len(rows)
     np.testing.assert_array_equal(back["speed_kmh"].to_numpy(), rows["speed_kmh"].to_numpy())
     np.testing.assert_array_equal(back["crossing"].to_numpy(), rows["crossing"].to_numpy())
+
+
+def test_labels_are_escaped_in_the_traffic_tables(tmp_path):
+    """An obstacle label that would start a spreadsheet formula or break a Markdown table is
+    escaped in traffic.csv and traffic.md (the rows' own cells: docs/reliability.md, 7)."""
+    from test_traffic_aggregate import FLEET as SMALL, synthetic_rows
+    fleet = study_from_dict(SMALL).fleet
+    rows = synthetic_rows(fleet, {("passenger-car", 0): (0, 6), ("passenger-car", 1): (2, 4),
+                                  ("heavy-truck", 0): (1, 3), ("heavy-truck", 1): (2, 3)})
+    rows["obstacle"] = "=HYPERLINK(1)|x"
+    traffic, bands = traffic_table(rows, fleet), band_table(rows, fleet)
+    write_csv_with_units(traffic, tmp_path / "t.csv")
+    back = pd.read_csv(tmp_path / "t.csv")
+    assert set(back["obstacle"]) == {"'=HYPERLINK(1)|x"}
+    md = traffic_markdown(traffic, bands, fleet)
+    assert "obstacle =HYPERLINK(1)\\|x" in md and "HYPERLINK(1)|x" not in md

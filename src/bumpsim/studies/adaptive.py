@@ -12,6 +12,13 @@ scenario stops when every 95 % half-width is at most ``target_halfwidth``, or wh
 The decision after batch ``b`` is a function of the rows of batches ``0..b``, which are
 functions of the study file alone, so a resumed run (same command, same folder) stops after the
 same batch and ends with exactly the rows of an uninterrupted run, on any executor.
+
+Memory. The estimators need of the rows only, per (scenario, batch, vehicle class, speed band),
+the number of crossings, of those meeting each criterion and the sum of their speeds
+(:class:`.traffic_aggregate.StratumCounts`). After a batch only its chunk files are read, in
+batches of whole chunks, and reduced to these counts, which are kept from batch to batch; the
+outputs stream the chunk files once more (``rows.csv`` part by part, the tables from the
+counts). Neither the memory nor the reading per batch grows with the crossings run before.
 """
 from __future__ import annotations
 

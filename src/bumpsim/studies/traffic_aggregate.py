@@ -27,6 +27,7 @@ import math
 import numpy as np
 import pandas as pd
 
+from ..escaping import csv_safe_frame, markdown_cell
 from .aggregate import CRITERIA, wilson_interval
 
 __all__ = ["stratified_share", "plain_share", "crossing_flags", "traffic_table", "band_table",
@@ -459,8 +460,10 @@ for _c in CRITERIA:
 
 def write_csv_with_units(table: pd.DataFrame, path) -> None:
     """Write a table as CSV with the unit in each numeric header (``p_field3 [-]``); empty
-    cells for undefined values (nothing non-finite is written)."""
-    out = table.rename(columns={c: f"{c} [{UNITS[c]}]" for c in table.columns if c in UNITS})
+    cells for undefined values (nothing non-finite is written); text cells escaped
+    (:func:`bumpsim.escaping.csv_safe_frame`: no cell starts a spreadsheet formula)."""
+    out = csv_safe_frame(table).rename(columns={c: f"{c} [{UNITS[c]}]" for c in table.columns
+                                                if c in UNITS})
     out.to_csv(path, index=False, float_format="%.6g", na_rep="")
 
 
@@ -477,14 +480,15 @@ def traffic_markdown(traffic: pd.DataFrame, bands: pd.DataFrame, fleet, status: 
         lines += [status, ""]
     day = fleet.vehicles_per_day is not None
     for (rough, obst), t in traffic.groupby(["roughness", "obstacle"], sort=False):
-        lines += [f"## Roughness {rough}, obstacle {obst}", ""]
+        lines += [f"## Roughness {markdown_cell(rough)}, obstacle {markdown_cell(obst)}", ""]
         head = ["group", "share of vehicles [%]", "crossings",
                 f"field 3 [%] ({pct} % CI)", f"lift-off [%] ({pct} % CI)"]
         if day:
             head += ["field 3 per day", "lift-off per day"]
         lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for _, r in t.iterrows():
-            cells = [str(r["group"]), f"{100 * r['share']:.1f}", str(int(r["n_crossings"]))]
+            cells = [markdown_cell(r["group"]), f"{100 * r['share']:.1f}",
+                     str(int(r["n_crossings"]))]
             for c in CRITERIA:
                 cells.append(f"{_pct(r[f'p_{c}'])} ({_pct(r[f'p_{c}_low'])}–"
                              f"{_pct(r[f'p_{c}_high'])})")
@@ -503,7 +507,7 @@ def traffic_markdown(traffic: pd.DataFrame, bands: pd.DataFrame, fleet, status: 
         for _, r in b.iterrows():
             ms = r["mean_speed_kmh"]
             lines.append("| " + " | ".join([
-                str(r["band_label"]), f"{100 * r['traffic_share']:.1f}",
+                markdown_cell(r["band_label"]), f"{100 * r['traffic_share']:.1f}",
                 str(int(r["n_crossings"])), "–" if not math.isfinite(ms) else f"{ms:.1f}",
                 f"{_pct(r['p_field3'])} ({_pct(r['p_field3_low'])}–{_pct(r['p_field3_high'])})",
                 _pct(r["contribution_field3"]), _pct(r["contribution_liftoff"])]) + " |")
