@@ -288,7 +288,11 @@ def run_fleet_study(study: Study, out, *, workers=None, scheduler=None, progress
             batch = {s: batch_chunks(study, s, b, plans[s]) for s in active}
             session.run([c for s in active for c in batch[s]])
             for s in active:
-                counts[s] += read_counts(_chunk_paths(session.out, batch[s], session.manifest))
+                paths = _chunk_paths(session.out, batch[s], session.manifest)
+                if len(paths) != len(batch[s]):
+                    raise InputError(f"{session.out}: a chunk file of batch {b} is gone while "
+                                     f"the study runs; run the same command again to resume")
+                counts[s] += read_counts(paths)
                 status[s] = fleet_status(study, counts[s], s, b + 1)
                 plans[s] = next_plan(study, counts[s], s, b + 1)
         complete = all(st is not None and st["stop"] for st in status)
