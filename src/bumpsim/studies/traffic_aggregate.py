@@ -163,7 +163,8 @@ class StratumCounts:
     One line per (``roughness, obstacle, batch, vehicle, speed_band``) with crossings:
     ``n`` (crossings [-]), per criterion ``c`` of :data:`CRITERIA` the crossings meeting it
     on either axle (as :func:`crossing_flags` says) [-], and ``speed_sum``, the exact sum of
-    their speeds [km/h] (:func:`exact_sum`; the mean speeds of the band and strata tables).
+    their speeds, an integer in units of ``2**-1074`` km/h (:func:`exact_sum`; the mean speeds
+    of the band and strata tables).
     Lines keep the order in which their keys first appear (scenarios in study order).
 
     Build it from rows (:meth:`from_rows`, e.g. one batch of chunk files at a time) and add
@@ -219,9 +220,6 @@ class StratumCounts:
         if batches is not None:
             keep &= t["batch"] < batches
         return StratumCounts(t[keep].reset_index(drop=True))
-
-    def n_crossings(self) -> int:
-        return int(self.table["n"].sum())
 
 
 def as_counts(data) -> StratumCounts:
