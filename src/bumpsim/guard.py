@@ -25,6 +25,15 @@ Other vehicles scale these half-car coefficients by the size of their arrays per
 takes its steps from its travel time (:func:`travel_time`, the slow stretch at the bump
 included), not from ``length / V`` (``benchmarks/bench_guard.py``).
 
+A study with ``method = "exact"`` marches pieces, not steps: one between successive instants
+at which some tyre passes a road sample (:func:`exact_pieces`: the tyres' distinct offsets
+times the road travelled over ``road.dx``), at :data:`EXACT_PIECE_SECONDS` each for the half
+car, scaled by :func:`exact_piece_factor` (full car 2.5), plus :data:`EXACT_CROSSING_SECONDS`
+per crossing (set-up, rows, the road's synthesis shared by the crossings of a road), the pool's
+start-up and :data:`STUDY_ROW_SECONDS` per output row; measured with
+``benchmarks/bench_metrics.py`` (the 10 016-crossing study: 8.3-10.0 s on 2 workers,
+estimated 9.3 s).
+
 A crossing of more than :data:`bumpsim.output.crossing.STREAM_STEPS` steps is streamed by
 ``simulate`` (integrated and written in chunks): its memory does not grow with the road but
 with what is kept, ``BASE_MEMORY + STREAM_MEMORY (+ STREAM_PLOT_MEMORY) + WINDOW_ROW_MEMORY x
@@ -74,6 +83,10 @@ STEP_SECONDS = 3.5e-6        # [s / step] simulate at full resolution
 STUDY_STEP_SECONDS = 2.6e-6  # [s / step] a study crossing (dt 1 ms, synthesis included)
 PLOT_STEP_SECONDS = 5.5e-6   # [s / step] more when the plots are drawn
 START_SECONDS = 1.0          # [s] imports and kernel load
+EXACT_PIECE_SECONDS = 1.5e-7  # [s / piece] the exact metrics-only path, half car, in a study
+EXACT_CROSSING_SECONDS = 3e-4  # [s / crossing] its set-up, rows, share of the road synthesis
+EXACT_PIECE_MEMORY = 200.0   # [bytes / piece] the piece arrays of one exact crossing
+STUDY_ROW_SECONDS = 4e-5     # [s / row] rows.csv and the aggregate, after the crossings
 STREAM_MEMORY = 130e6        # [bytes] a streamed crossing: one chunk, its table, scipy
 STREAM_PLOT_MEMORY = 60e6    # [bytes] more when its figures are drawn (one at a time)
 WINDOW_LENGTH = 25.0         # [m] road kept at full resolution per D(%) window and detail
@@ -155,6 +168,9 @@ class Estimate:
         Steps of the longest crossing [-].
     chunks : float
         Chunk files (studies) [-].
+    step_word : str
+        What ``steps`` counts, in the description: ``"steps"``, or ``"pieces"`` for a study on
+        the exact metrics-only path.
     why : list of str
         The inputs behind the largest terms (named by key or option), for the refusal.
     """
@@ -169,13 +185,14 @@ class Estimate:
     steps_per_crossing: float = 0.0
     chunks: float = 0.0
     why: list = field(default_factory=list)
+    step_word: str = "steps"
 
     def describe(self) -> str:
         """One line: the estimate in words."""
         parts = [f"{_count(self.crossings)} crossing(s)"]
         if self.chunks:
             parts.append(f"{_count(self.chunks)} chunk(s)")
-        parts += [f"{_count(self.steps)} steps", f"{_count(self.rows)} output rows",
+        parts += [f"{_count(self.steps)} {self.step_word}", f"{_count(self.rows)} output rows",
                   f"memory ~{describe_bytes(self.memory)}", f"disk ~{describe_bytes(self.disk)}",
                   f"about {describe_seconds(self.seconds)}"]
         return "estimate: " + ", ".join(parts)
@@ -266,6 +283,27 @@ def timeseries_columns(system=None, speed_profile=False) -> float:
     and contact, the coordinates (+ speed and acceleration under a speed profile)."""
     n, m = (system.n_dof, len(system.tyres)) if system is not None else _REFERENCE_SIZE
     return 3.0 + 3.0 * m + n + (2.0 if speed_profile else 0.0)
+
+
+def exact_pieces(system, road_length, road_dx) -> float:
+    """Pieces of one crossing on the exact metrics-only path [-]: every tyre offset of
+    ``system`` (tyres at the same offset share their instants) passes a road sample every
+    ``road_dx`` [m] over the ``road_length - wheelbase`` [m] travelled."""
+    offsets = {round(float(t.offset), 9) for t in system.tyres}
+    return len(offsets) * max(float(road_length) - system.wheelbase, 0.0) / float(road_dx)
+
+
+def exact_piece_factor(system=None) -> float:
+    """Time per piece of the exact path relative to the half car (:data:`EXACT_PIECE_SECONDS`):
+    a fixed part and the propagation and force rows, ``m (2 n + 5 n_t)`` products with
+    ``m = 2 n + 2 n_t + 1``; the fixed part (141 products) is fitted to the half car and the
+    full car, each measured in a study on one worker on the same machine (2.46)."""
+    if system is None:
+        return 1.0
+
+    def work(n, nt):
+        return 141.0 + (2 * n + 2 * nt + 1) * (2 * n + 5 * nt)
+    return work(system.n_dof, len(system.tyres)) / work(*_REFERENCE_SIZE)
 
 
 def travel_time(speed, x_start, x_end):
@@ -394,8 +432,26 @@ def study_estimate(study, *, workers=1, plots=True, what=None) -> Estimate:
     steps_total = 0.0
     steps_one = 0.0         # the longest crossing's steps, and its memory per step
     mem_one = 0.0
+    # the exact metrics-only path (crossing_rows): pieces, not steps; the crossings that keep
+    # their time series (or give comfort) run simulate on the grid and count as steps
+    exact = getattr(study, "method", "newmark") == "exact" and not study.comfort
+    n_series = {"none": 0.0, "first": n / max(study.realisations, 1),
+                "all": n}[study.keep_timeseries]
+    exact_share = (1.0 - n_series / n) if exact and n else 0.0
+    pieces_total = 0.0
+    exact_seconds = 0.0
     for v in study.vehicles:
         system = v.system()
+        if exact_share:
+            per = exact_pieces(system, L, study.road_dx)
+            count = n_roads * speeds.size * len(study.obstacles) * exact_share
+            pieces_total += per * count
+            exact_seconds += count * (EXACT_CROSSING_SECONDS + EXACT_PIECE_SECONDS
+                                      * exact_piece_factor(system) * per)
+            mem_one = max(mem_one, EXACT_PIECE_MEMORY * per)
+            if exact_share == 1.0:
+                steps_one = max(steps_one, per)
+                continue
         travel = max(L - v.wheelbase, 0.0)
         for ob in study.obstacles:
             if driver is None:
@@ -404,7 +460,7 @@ def study_estimate(study, *, workers=1, plots=True, what=None) -> Estimate:
                 built = ob.build()
                 extent = max(o.end for o in built) - min(o.start for o in built) + v.wheelbase
                 times = np.atleast_1d(driver.travel_time(speeds, travel, extent))
-            steps_v = _finite(n_roads * float(np.sum(times)) / study.dt)
+            steps_v = _finite(n_roads * float(np.sum(times)) / study.dt) * (1.0 - exact_share)
             steps_total += steps_v
             work += steps_v * time_factor(system)
             longest = crossing_steps(float(np.max(times)), 1.0, study.dt)
@@ -426,10 +482,12 @@ def study_estimate(study, *, workers=1, plots=True, what=None) -> Estimate:
     rows = float(study.n_rows) if study.fleet is None else 2 * n
     memory = BASE_MEMORY + min(workers, max(1, count_chunks(study))) * per_worker \
         + 600.0 * rows   # the main process reads every row for the final tables
-    n_series = {"none": 0.0, "first": n / max(study.realisations, 1),
-                "all": n}[study.keep_timeseries]
     disk = STUDY_ROW_DISK * rows + PARQUET_ROW_DISK * columns * n_series * rows_one
-    seconds = START_SECONDS + (2e-3 * n + STUDY_STEP_SECONDS * work) / max(workers, 1)
+    seconds = START_SECONDS + (2e-3 * n * (1.0 - exact_share) + STUDY_STEP_SECONDS * work
+                               + exact_seconds) / max(workers, 1)
+    if exact_share:
+        seconds += STUDY_ROW_SECONDS * rows
+    steps_total = _finite(steps_total + pieces_total)
     why = []
     if steps_one > 1e6:
         key = "driver.approach_kmh and bump_kmh" if driver is not None else "speeds_kmh"
@@ -448,7 +506,8 @@ def study_estimate(study, *, workers=1, plots=True, what=None) -> Estimate:
                    f"{_count(n_series * rows_one)} rows (output_dt {study.output_dt:g} s)")
     return Estimate(what or f"study {study.name}", steps_total, n, rows, _finite(memory),
                     _finite(disk), _finite(seconds), steps_per_crossing=steps_one,
-                    chunks=float(count_chunks(study)), why=why)
+                    chunks=float(count_chunks(study)), why=why,
+                    step_word="pieces" if exact_share == 1.0 else "steps")
 
 
 def critical_speed_estimate(*, length, wheelbase, min_speed_kmh, max_speed_kmh, scan_step_kmh,
