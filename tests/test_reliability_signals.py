@@ -146,3 +146,34 @@ def study_from_dict_from(out):
         "roughness": s["roughness"], "realisations": s["realisations"], "seed": s["seed"],
         "chunk_crossings": s["chunk_crossings"],
         "road": {"length": s["road"]["length"], "obstacle_at": 15.0}})
+
+
+def _in_session(sid):
+    """The live processes of session ``sid`` (the command and everything it started)."""
+    out = []
+    for p in psutil.process_iter():
+        try:
+            if os.getsid(p.pid) == sid and p.status() != psutil.STATUS_ZOMBIE:
+                out.append(p)
+        except (ProcessLookupError, PermissionError, psutil.Error):
+            pass
+    return out
+
+
+def test_bad_study_with_workers_ends_with_one_line_and_leaves_no_forkserver(tmp_path):
+    # the command starts the pool's forkserver before it reads the study (the preload runs
+    # while it imports bumpsim); a study refused as bad input still ends with status 2, one
+    # line, and no process of its session left behind
+    toml = tmp_path / "bad.toml"
+    toml.write_text(STUDY.replace("realisations = 160", "realisations = -3"))
+    proc = start_study(toml, tmp_path / "out", "--workers", 2)
+    try:
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 2, err
+    assert len(err.strip().splitlines()) == 1 and "realisations" in err, err
+    assert wait_for(lambda: not _in_session(proc.pid), timeout=30), \
+        [p.cmdline() for p in _in_session(proc.pid)]
+    assert not (tmp_path / "out").exists()

@@ -72,6 +72,11 @@ def run(args) -> int:
 def _run(args) -> int:
     import os
 
+    if args.scheduler is None and (args.workers or os.cpu_count() or 1) > 1:
+        # the local pool's forkserver preloads bumpsim (1-1.4 s of one core) while this
+        # process imports it and checks the study
+        from .. import _forkserver
+        _forkserver.start()
     from .. import guard
     from .._checks import step_advice
     from ..studies import load_study, run_study

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import json
 import math
-import multiprocessing as mp
 import os
 import re
 import signal
@@ -41,6 +40,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .. import _forkserver
 from ..errors import InputError
 from .storage import (MANIFEST_NAME, FolderLock, Manifest, check_record, clean_temporaries,
                       durable_write, file_digest)
@@ -762,21 +762,12 @@ class Executor:
         waits for it while the main thread runs chunks. No Python signal handler runs here
         (only the main thread runs them), so the start-up cannot be interrupted half-way.
         """
-        ctx = mp.get_context("forkserver")
-        ctx.set_forkserver_preload(["bumpsim.studies", "bumpsim.studies._forkserver_warm"])
-        # the forkserver and the resource tracker are started with SIGINT blocked in this
-        # thread (the mask is inherited across exec): a Ctrl-C during their start-up reaches
-        # the main process only
-        from multiprocessing import forkserver, resource_tracker
-        resource_tracker.ensure_running()   # masks SIGINT itself, unmasks it when done
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-        try:
-            forkserver.ensure_running()
-            pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
-                                       initializer=_init_worker, initargs=(os.getpid(),))
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)
-        self.pool = pool
+        # the forkserver, if the command line has not started it already (SIGINT blocked
+        # while it starts: a Ctrl-C reaches the main process only)
+        ctx = _forkserver.start()
+        self.pool = pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
+                                               initializer=_init_worker,
+                                               initargs=(os.getpid(),))
         # one task per worker starts them all (a fork each, from the warm server); the first
         # tasks wait in the pool's queue behind them
         ready = [pool.submit(os.getpid) for _ in range(self.workers)]
