@@ -434,7 +434,7 @@ def study_estimate(study, *, workers=1, plots=True, what=None) -> Estimate:
     mem_one = 0.0
     # the exact metrics-only path (crossing_rows): pieces, not steps; the crossings that keep
     # their time series (or give comfort) run simulate on the grid and count as steps
-    exact = getattr(study, "method", "newmark") == "exact" and not study.comfort
+    exact = study.method == "exact" and not study.comfort
     n_series = {"none": 0.0, "first": n / max(study.realisations, 1),
                 "all": n}[study.keep_timeseries]
     exact_share = (1.0 - n_series / n) if exact and n else 0.0
@@ -466,7 +466,6 @@ def study_estimate(study, *, workers=1, plots=True, what=None) -> Estimate:
             longest = crossing_steps(float(np.max(times)), 1.0, study.dt)
             steps_one = max(steps_one, longest)
             mem_one = max(mem_one, STEP_MEMORY * size_factor(system) * longest)
-    steps_total = _finite(steps_total)
     t_longest = steps_one * study.dt
     rows_one = crossing_steps(t_longest, 1.0, study.output_dt)
     n_tyres = max(study.tyres_of(v) for v in study.vehicles)

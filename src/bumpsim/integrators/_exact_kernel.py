@@ -140,8 +140,9 @@ def build_state(slot, c, st, dm, Minv, Kb, Cb, tdof, Kt, Ct, Fst, eg, ecb, ekb, 
 def build_prop(slot, li, h, Abar, FK, P, I1, GR, glx, tdof, T, T2, n):
     """Propagator ``P[slot, li] = e^{Abar h}[:2n]`` (Taylor sum), the row of the force integral
     ``I1[slot, li, i] = c_i int_0^h e^{Abar s} ds`` and the force rows at the interior
-    quadrature nodes ``x_k`` (``glx``, :data:`HL_X`) ``GR[slot, li, k, i] = c_i e^{Abar h x_k}`` of every tyre, from the force's Taylor rows
-    ``FK[slot, i, k] = c_i Abar^k / k!`` (:func:`build_fk`)."""
+    quadrature nodes ``x_k`` (``glx``, :data:`HL_X`), ``GR[slot, li, k, i] = c_i e^{Abar h
+    x_k}``, of every tyre, from the force's Taylor rows ``FK[slot, i, k] = c_i Abar^k / k!``
+    (:func:`build_fk`)."""
     m = Abar.shape[1]
     nt = tdof.shape[0]
     K = TAYLOR_ORDER

@@ -31,7 +31,7 @@ import signal
 import sys
 import threading
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
@@ -681,25 +681,6 @@ def run_chunks(study: Study, chunks, encode=True) -> list:
 TASK_SECONDS = 1.0
 
 
-class _Starter(threading.Thread):
-    """The thread starting a process pool: ``start_pool()`` returns ``(ready, tasks)``
-    (futures), kept with the exception it raised, if any."""
-
-    def __init__(self, start_pool):
-        super().__init__(name="bumpsim-pool-start", daemon=True)
-        self._start_pool = start_pool
-        self.done = threading.Event()
-        self.ready, self.tasks, self.error = [], [], None
-
-    def run(self):
-        try:
-            self.ready, self.tasks = self._start_pool()
-        except BaseException as exc:  # noqa: BLE001 - re-raised in the main thread
-            self.error = exc
-        finally:
-            self.done.set()
-
-
 class Executor:
     """Runs chunks on this process, on a local process pool or on Dask, and is kept for every
     batch of a study (the pool is started once).
@@ -854,10 +835,7 @@ class Executor:
     def _map_while_starting(self, study, pending, on_result, encode):
         """Start the pool from a thread of its own (:meth:`_start_pool`) and run chunks in
         this process, from the back of ``pending``, until the workers are up; the thread
-        queues the first tasks from the front. Returns the futures of those tasks.
-
-        When this thread stops on an exception (a signal, a failing chunk), it first waits for
-        the start-up thread, so that the pool it started can be stopped."""
+        queues the first tasks from the front. Returns the futures of those tasks."""
         from concurrent.futures import wait
         t0 = time.perf_counter()
         lock = threading.Lock()        # the thread takes from the front, this one the back
@@ -871,25 +849,24 @@ class Executor:
             self.n_tasks += len(tasks)
             return tasks
 
-        starter = _Starter(lambda: self._start_pool(first_tasks))
-        starter.start()
-        try:
-            while not (starter.done.is_set() and (starter.error is not None
-                                                  or all(f.done() for f in starter.ready))):
+        # leaving the block waits for the start-up thread, also on an exception here (a
+        # signal, a failing chunk), so that the pool it started can be stopped
+        with ThreadPoolExecutor(1, thread_name_prefix="bumpsim-pool-start") as starter:
+            started = starter.submit(self._start_pool, first_tasks)
+
+            def up():
+                return (started.done() and (started.exception() is not None
+                                            or all(f.done() for f in started.result()[0])))
+            while not up():
                 with lock:
                     chunk = pending.pop() if pending else None
                 if chunk is None:
                     break
                 self._run_here(study, chunk, on_result, encode)
-        except BaseException:
-            starter.join()
-            raise
-        starter.join()
-        if starter.error is not None:
-            raise starter.error
-        wait(starter.ready)
+        ready, tasks = started.result()     # raises the start-up's exception, if any
+        wait(ready)
         self.startup_seconds += time.perf_counter() - t0
-        return starter.tasks
+        return tasks
 
     def _map_dask(self, study, pending, on_result, encode):
         from distributed import wait as dask_wait
