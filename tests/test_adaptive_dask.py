@@ -18,7 +18,10 @@ distributed = pytest.importorskip("distributed")
 
 
 def test_killed_dask_worker_changes_no_row(tmp_path):
-    study = study_from_dict(fleet(crossings=44, target_halfwidth=None))
+    # eight batches of 22 crossings, one after the other: the study runs on for about 1.8 s
+    # after its first chunk lands (measured; with two batches, on a fast machine it once ended
+    # within one poll of that chunk and no worker was killed)
+    study = study_from_dict(fleet(crossings=176, target_halfwidth=None))
     run_study(study, tmp_path / "ref", workers=1, plots=False)
     ref = read_rows(tmp_path / "ref")
     out = tmp_path / "dask"
@@ -38,7 +41,7 @@ def test_killed_dask_worker_changes_no_row(tmp_path):
         t.start()
         deadline = time.monotonic() + 240
         while time.monotonic() < deadline and not finished_chunks(out) and t.is_alive():
-            time.sleep(0.02)
+            time.sleep(0.005)
         killed = bool(finished_chunks(out)) and t.is_alive()
         if killed:
             os.kill(pids[0], signal.SIGKILL)       # one worker process, mid-study

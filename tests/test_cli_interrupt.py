@@ -198,3 +198,31 @@ def test_the_command_line_start_up_handler_is_installed_first():
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                          check=True).stdout.split()
     assert out[-1] == "True"
+
+
+def test_a_signal_inside_a_ctypes_callback_stops_the_study_without_a_traceback(capfd):
+    # The CI once interrupted a study while numba compiled a kernel in the main process: the
+    # handler's _Stop was raised inside llvmlite's ctypes callback, which cannot propagate it,
+    # and Python printed "Exception ignored ... Traceback" before the study stopped cleanly.
+    import ctypes
+
+    from bumpsim.studies.run import _Signals, _Stop
+
+    def callback():
+        os.kill(os.getpid(), signal.SIGINT)
+        for _ in range(10_000):      # the handler runs (and raises) at one of these bytecodes
+            pass
+
+    c_callback = ctypes.CFUNCTYPE(None)(callback)
+    before = sys.unraisablehook
+    signals = _Signals()
+    with pytest.raises(_Stop) as stop:
+        with signals:
+            c_callback()             # returns: ctypes swallowed the _Stop
+            assert signals.received == signal.SIGINT
+            with signals.deferred():  # a chunk's commit: the signal is raised at its end
+                pass
+    assert stop.value.signum == signal.SIGINT
+    assert sys.unraisablehook is before
+    err = capfd.readouterr().err
+    assert "Traceback" not in err and "Exception ignored" not in err, err

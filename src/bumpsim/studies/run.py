@@ -570,27 +570,42 @@ class _Signals:
     A signal raises :class:`_Stop` at once, except inside :meth:`deferred` (a chunk being
     committed, a worker being started): then it is raised at the end of that block, so that no
     file or manifest line is left half written and no worker half started.
+
+    Python cannot raise out of some frames: a ctypes callback (llvmlite's object-cache notice,
+    while numba compiles a kernel in this process), a finaliser. There the :class:`_Stop` is
+    handed to :data:`sys.unraisablehook`; the one installed here drops it without the
+    "Exception ignored" traceback, and the signal, already recorded in :attr:`received`, is
+    raised at the end of the next :meth:`deferred` block (every chunk computed in this process
+    is committed in one).
     """
 
     def __init__(self):
         self.received = None
         self.committing = False
         self.old = {}
+        self.old_hook = None
 
     def _handler(self, signum, frame):
         self.received = signum
         if not self.committing:
             raise _Stop(signum)
 
+    def _unraisable(self, unraisable):
+        if not isinstance(unraisable.exc_value, _Stop):
+            self.old_hook(unraisable)
+
     def __enter__(self):
         if threading.current_thread() is threading.main_thread():
             for sig in (signal.SIGINT, signal.SIGTERM):
                 self.old[sig] = signal.signal(sig, self._handler)
+            self.old_hook, sys.unraisablehook = sys.unraisablehook, self._unraisable
         return self
 
     def __exit__(self, *exc):
         for sig, old in self.old.items():
             signal.signal(sig, old)
+        if self.old_hook is not None:
+            sys.unraisablehook = self.old_hook
         return False
 
     @contextmanager
