@@ -230,7 +230,9 @@ def test_changed_study_is_refused(tmp_path):
 
 
 def test_sigkill_then_resume_gives_the_rows_of_an_uninterrupted_run(tmp_path):
-    study = small(speeds_kmh=[20, 30, 40, 50], realisations=8, roughness=["average-principal"],
+    # 16 chunks of about 30 ms each once the first lands (measured): the kill, polled every
+    # 10 ms, lands between the second and the last even on a machine several times faster
+    study = small(speeds_kmh=[20, 30, 40, 50], realisations=16, roughness=["average-principal"],
                   chunk_crossings=8, road={"length": 40.0, "obstacle_at": 15.0})
     toml = tmp_path / "kill.toml"
     toml.write_text(_to_toml(study))
@@ -243,7 +245,7 @@ def test_sigkill_then_resume_gives_the_rows_of_an_uninterrupted_run(tmp_path):
     deadline = time.monotonic() + 60
     try:
         while time.monotonic() < deadline and len(finished_chunks(out)) < 2:
-            time.sleep(0.02)
+            time.sleep(0.01)
     finally:
         os.killpg(proc.pid, signal.SIGKILL)     # the run and its workers, at once
         proc.wait()
