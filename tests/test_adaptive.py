@@ -215,6 +215,27 @@ def test_fleet_speed_limit_bracket_and_common_crossings(tmp_path):
     assert res.n_crossings == 22 * len(res.evaluations)
 
 
+
+def test_fleet_speed_limit_with_speed_bands_in_kmh(tmp_path):
+    # Bands in km/h hold other shares of the traffic once its speeds move with the limit; the
+    # search once sampled each limit by that limit's own bands, with another batch size, and
+    # failed on a stratum left without a crossing. Every limit now runs the study's samples.
+    from bumpsim.studies.critical_fleet import fleet_speed_limit
+    from bumpsim.studies.traffic_aggregate import traffic_table
+    d = fleet(crossings=24, target_halfwidth=None)
+    d["traffic"].update(speed_limit_kmh=30.0, speed_bands={"edges_kmh": [25.0, 35.0]})
+    s = study_from_dict(d)
+    res = fleet_speed_limit(s, target=0.3, decision="estimate", min_limit_kmh=10.0,
+                            max_limit_kmh=70.0, scan_step_kmh=20.0, tolerance_kmh=5.0)
+    ev = {e["limit_kmh"]: e for e in res.evaluations}
+    assert {10.0, 30.0}.issubset(ev)
+    assert res.n_crossings == res.crossings_per_limit * len(ev) == batch_size(s.fleet) * len(ev)
+    for e in ev.values():
+        assert 0.0 <= e["p_low"] <= e["p"] <= e["p_high"] <= 1.0
+    run_study(s, tmp_path, workers=1, plots=False)
+    t = traffic_table(read_rows(tmp_path), s.fleet).set_index("group")
+    assert ev[30.0]["p"] == t.loc["all traffic", "p_field3"]
+
 def test_fleet_speed_limit_cli(tmp_path, capsys):
     from bumpsim.cli import main
     d = fleet(crossings=22, target_halfwidth=None)

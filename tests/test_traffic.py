@@ -195,6 +195,38 @@ def test_plain_sampling_draws_classes_by_share_and_speeds_from_the_whole_law():
     np.testing.assert_array_equal(bands, np.searchsorted([0.5, 0.85], u, side="right"))
 
 
+
+@pytest.mark.parametrize("stratified", [True, False], ids=["stratified", "plain"])
+@pytest.mark.parametrize("transform", [{"shift_kmh": -20.0}, {"shift_kmh": 25.0},
+                                       {"scale": 0.5}], ids=["down-20", "up-25", "half"])
+def test_a_transformed_fleet_keeps_the_study_strata_and_moves_only_the_speeds(transform,
+                                                                              stratified):
+    # Speed bands in km/h: under a moved law the bands would hold other probabilities (at
+    # -20 km/h nearly every car is under 30 km/h), other strata and another batch size. The
+    # critical speed limit runs the study's own samples at every limit (common random numbers):
+    # the same classes, bands, sample numbers, roads, quantiles; only the speeds transformed.
+    s = study_from_dict(fleet_study(
+        traffic={"speed_bands": {"edges_kmh": [30.0, 35.0]}},
+        monte_carlo={"crossings": 200, "batch_crossings": 40, "stratified": stratified}))
+    f = s.fleet
+    g = f.transformed(**transform)
+    assert g.strata() == f.strata() and batch_size(g) == batch_size(f)
+    for iv in range(len(f.classes)):
+        np.testing.assert_array_equal(g.band_edges(iv), f.band_edges(iv))
+    a, b = batch_draws(f, s.seed, 1), batch_draws(g, s.seed, 1)
+    assert [(d.iv, d.ih, d.j, d.road_seed) for d in b] == [(d.iv, d.ih, d.j, d.road_seed)
+                                                           for d in a]
+    scale, shift = transform.get("scale", 1.0), transform.get("shift_kmh", 0.0)
+    for da, db in zip(a, b):
+        cls = f.classes[da.iv].speed
+        assert db.speed_kmh == pytest.approx(max(scale * da.speed_kmh + shift, cls.min_kmh),
+                                             rel=1e-12)
+    # composed transforms keep the first design
+    h = g.transformed(shift_kmh=3.0)
+    assert all(c.strata_speed is f.classes[i].speed for i, c in enumerate(h.classes))
+    # the study's own fleet: the strata of its laws, nothing recorded
+    assert all(c.design_speed is None for c in f.classes)
+
 # ----------------------------------------------------------------------------- validation
 BAD = [
     ("share-range", fleet_study(fleet=[{"vehicle": "passenger-car", "share": 1.5}]),

@@ -452,15 +452,26 @@ class FleetClass:
         Fraction of the vehicles [-].
     speed : SpeedDistribution
         Its crossing speeds [km/h].
+    design_speed : SpeedDistribution or None
+        The law whose quantiles define the class's strata (its speed bands as probabilities)
+        when ``speed`` is a monotone transform of it (:meth:`Fleet.transformed`); None:
+        ``speed`` itself. A sample drawn at quantile ``u`` stays in its stratum whatever the
+        transform, so the strata, their weights and the batch sizes are those of the study.
     """
 
     vehicle: object
     share: float
     speed: SpeedDistribution
+    design_speed: SpeedDistribution | None = None
 
     @property
     def name(self) -> str:
         return self.vehicle.name
+
+    @property
+    def strata_speed(self) -> SpeedDistribution:
+        """The law the class's speed bands are quantiles of (``design_speed`` or ``speed``)."""
+        return self.speed if self.design_speed is None else self.design_speed
 
     def to_dict(self) -> dict:
         return {"vehicle": self.vehicle.to_dict(), "share": self.share,
@@ -535,8 +546,9 @@ class Fleet:
         return tuple(c.vehicle for c in self.classes)
 
     def band_edges(self, iv: int) -> np.ndarray:
-        """Band limits of class ``iv`` as cumulative probabilities [-]."""
-        return self.bands.probability_edges(self.classes[iv].speed)
+        """Band limits of class ``iv`` as cumulative probabilities [-] (of its
+        :attr:`FleetClass.strata_speed`)."""
+        return self.bands.probability_edges(self.classes[iv].strata_speed)
 
     def strata(self) -> list:
         """The strata ``(iv, ih, weight [-])`` of positive weight, in order (class, band)."""
@@ -556,8 +568,11 @@ class Fleet:
         return [(iv, ih, max(m, int(round(w * b)))) for iv, ih, w in self.strata()]
 
     def transformed(self, *, scale=1.0, shift_kmh=0.0) -> "Fleet":
-        """The fleet with every class's speeds transformed ``scale * V + shift_kmh``."""
-        classes = tuple(replace(c, speed=c.speed.transformed(scale=scale, shift_kmh=shift_kmh))
+        """The fleet with every class's speeds transformed ``scale * V + shift_kmh``, sampled
+        by the strata of this one: the same quantiles, only the speeds moved (with speed bands
+        in km/h, the bands keep their probabilities under this fleet's laws)."""
+        classes = tuple(replace(c, speed=c.speed.transformed(scale=scale, shift_kmh=shift_kmh),
+                                design_speed=c.strata_speed)
                         for c in self.classes)
         return replace(self, classes=classes)
 
@@ -748,10 +763,12 @@ def batch_draws(fleet: Fleet, seed: int, batch: int, k0: int = 0, k1: int | None
         w = _words(seed, (_KEY_PLAIN, j))
         iv = min(int(np.searchsorted(cum, _unit(w[0]) * cum[-1], side="right")),
                  len(cum) - 1)
-        dist = fleet.classes[iv].speed
+        c = fleet.classes[iv]
         u = _unit(w[2])
-        v = float(dist.ppf(u))
-        out.append(Draw(iv, fleet.bands.band_of(dist, u, v), j, v, int(w[1] >> np.uint64(1))))
+        v = float(c.speed.ppf(u))
+        design = v if c.design_speed is None else float(c.design_speed.ppf(u))
+        out.append(Draw(iv, fleet.bands.band_of(c.strata_speed, u, design), j, v,
+                        int(w[1] >> np.uint64(1))))
     return out
 
 
