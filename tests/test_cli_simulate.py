@@ -142,7 +142,7 @@ def test_bad_input_exits_2_with_one_line_and_no_results(tmp_path, capsys, args, 
 
 
 def test_failure_does_not_leave_old_summary_vouching_for_new_files(tmp_path, published,
-                                                                   monkeypatch):
+                                                                   monkeypatch, capsys):
     out = tmp_path / "again"
     shutil.copytree(published, out)
     import sys
@@ -151,9 +151,18 @@ def test_failure_does_not_leave_old_summary_vouching_for_new_files(tmp_path, pub
     def broken(self):
         raise RuntimeError("disk full")
     monkeypatch.setattr(sim.CrossingResult, "timeseries", property(broken))
+    args = ["simulate", "--vehicle", "passenger-car", "--speed", "50", "--profile",
+            str(EXAMPLE), "--obstacle-start", "20", "--out", str(out), "--no-plots"]
+    capsys.readouterr()
+    assert main(args) == 1            # a bug, said in one line
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    (line,) = [e for e in err.splitlines() if "error" in e]
+    assert "internal error: RuntimeError: disk full" in line and "BUMPSIM_TRACEBACK=1" in line
+    assert not (out / "summary.json").exists()
+    monkeypatch.setenv("BUMPSIM_TRACEBACK", "1")
     with pytest.raises(RuntimeError):
-        main(["simulate", "--vehicle", "passenger-car", "--speed", "50", "--profile",
-              str(EXAMPLE), "--obstacle-start", "20", "--out", str(out), "--no-plots"])
+        main(args)
     assert not (out / "summary.json").exists()
     assert not list(out.glob(".*.tmp"))
 
@@ -199,3 +208,21 @@ def test_output_path_that_is_a_file_is_refused_before_the_run(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and "not a folder" in err[0]
     assert target.read_text() == "not a folder"
+
+
+def test_the_system_refusing_a_write_is_one_line_and_status_1(tmp_path, monkeypatch, capsys):
+    import errno
+    import sys
+    sim = sys.modules["bumpsim.simulate"]
+
+    def full(self):
+        raise OSError(errno.ENOSPC, "No space left on device", str(tmp_path / "out"))
+    monkeypatch.setattr(sim.CrossingResult, "timeseries", property(full))
+    assert main(["simulate", "--vehicle", "passenger-car", "--speed", "50", "--profile",
+                 str(EXAMPLE), "--obstacle-start", "20", "--out", str(tmp_path / "out"),
+                 "--no-plots"]) == 1
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    (line,) = [e for e in err.splitlines() if "error" in e]
+    assert line.startswith("bumpsim simulate: error: [Errno 28] No space left on device")
+    assert "internal" not in line and "files already written are kept" in line

@@ -42,6 +42,9 @@ COMMAND_HELP = {
 }
 
 EXIT_INPUT = 2
+EXIT_FAILURE = 1            # the system (disk full, a file vanished) or a bug in bumpsim
+#: Set (to any value) to let an unexpected exception end the command with its traceback.
+TRACEBACK_VARIABLE = "BUMPSIM_TRACEBACK"
 EXIT_INTERRUPTED = 130      # 128 + SIGINT, as a shell reports a command stopped by Ctrl-C
 
 
@@ -193,3 +196,22 @@ def _main(argv):
               f"this machine can give (docs/reliability.md: the resource guard)",
               file=sys.stderr)
         return EXIT_INPUT
+    except OSError as exc:         # the system's refusal: no space left, a file removed
+        if os.environ.get(TRACEBACK_VARIABLE):
+            raise
+        print(f"bumpsim {args.command}: error: {_one_line(exc)}; the files already written "
+              f"are kept", file=sys.stderr)
+        return EXIT_FAILURE
+    except Exception as exc:  # noqa: BLE001 - the last resort: a bug, said in one line
+        if os.environ.get(TRACEBACK_VARIABLE):
+            raise
+        print(f"bumpsim {args.command}: internal error: {type(exc).__name__}: {_one_line(exc)}"
+              f"; the files already written are kept. This is a bug in bumpsim: please report "
+              f"it with the command and its input files ({TRACEBACK_VARIABLE}=1 shows the "
+              f"traceback)", file=sys.stderr)
+        return EXIT_FAILURE
+
+
+def _one_line(exc) -> str:
+    """The message of ``exc`` on one line."""
+    return " ".join(str(exc).split()) or type(exc).__name__
