@@ -272,8 +272,9 @@ def test_study_file_gives_a_study_or_an_input_error(text):
 
 
 # ----------------------------------------------------------------------------- options
-class _Reached(Exception):
-    """Raised instead of running: the options were accepted."""
+class _Reached(BaseException):
+    """Raised instead of running: the options were accepted (a BaseException, like
+    KeyboardInterrupt: the command line's last-resort handler of bugs does not take it)."""
 
 
 _OPTION_VALUES = st.sampled_from(["0", "-1", "1e-300", "1e300", "nan", "inf", "-inf", "x",
