@@ -186,6 +186,19 @@ def _write_folders(root):
     out["study"] = root / "study"
     _run(["study", str(study), "--out", str(out["study"]), "--workers", "1", "--no-progress",
           "--no-plots", "--report"])
+    fleet = root / "fleet.toml"
+    fleet.write_text(
+        'name = "tiny-fleet"\nroughness = ["very-good-principal"]\nobstacles = ["it-50"]\n'
+        'seed = 9\ndt = 1e-3\n[road]\nlength = 40.0\nobstacle_at = 15.0\n'
+        '[traffic]\nvehicles_per_day = 5000\nspeed_bands = { quantiles = [0.5, 0.85] }\n'
+        '[speed]\ndistribution = "p85"\nv85_kmh = 30.0\nstd_kmh = 5.0\n'
+        '[[fleet]]\nvehicle = "passenger-car"\nshare = 0.8\n'
+        '[[fleet]]\nvehicle = "heavy-truck"\nshare = 0.2\n'
+        'speed = { distribution = "normal", mean_kmh = 24.0, std_kmh = 4.0 }\n'
+        '[monte_carlo]\ncrossings = 22\nbatch_crossings = 20\n')
+    out["fleet"] = root / "fleet"
+    _run(["study", str(fleet), "--out", str(out["fleet"]), "--workers", "1", "--no-progress",
+          "--no-plots", "--report"])
     out["paper"] = root / "paper"
     # both vehicles and two speeds: every claim of the paper has its pairs to compare
     _run(["paper", "--out", str(out["paper"]), "--realisations", "2", "--speeds", "35", "60",

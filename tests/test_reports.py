@@ -18,7 +18,7 @@ from bumpsim.reports.design import wilson
 
 from browser import folders, report_file  # noqa: F401  (session fixture)
 
-KINDS = ["crossing", "no-deficit", "study", "paper", "design", "multi"]
+KINDS = ["crossing", "no-deficit", "study", "fleet", "paper", "design", "multi"]
 
 
 def _text(html):
@@ -47,8 +47,8 @@ def test_report_has_inputs_verdict_and_tables_and_no_nan(folders, kind):
     assert not re.search(r"\b(nan|NaN|inf|None)\b", re.sub(r"<[^>]+>", " ", text))
 
 
-@pytest.mark.parametrize("kind", ["crossing", "no-deficit", "study", "paper", "design"],
-                         ids=["crossing", "no-deficit", "study", "paper", "design"])
+@pytest.mark.parametrize("kind", ["crossing", "no-deficit", "study", "fleet", "paper", "design"],
+                         ids=["crossing", "no-deficit", "study", "fleet", "paper", "design"])
 def test_report_kind_is_recognised(folders, kind):
     expected = {"no-deficit": "crossing"}.get(kind, kind)
     assert report_kind(folders[kind]) == expected
@@ -200,3 +200,55 @@ def test_design_report_names_the_same_bump_under_two_names(folders):
     text = _text((folders["design"] / "report.html").read_text())
     assert "paper and it-30 give identical results" in text
     assert "it-50 and" not in text
+
+
+def test_fleet_report_states_the_traffic_shares_of_its_tables(folders):
+    # `bumpsim study FLEET.toml --report` (the fixture) once failed: a fleet folder was not a
+    # report kind. The verdict gives the whole traffic's shares of traffic.csv, in per cent
+    # with their intervals, and the crossings a day; every class and speed band is named.
+    from bumpsim.reports.fleet import count
+    folder = folders["fleet"]
+    from html import unescape
+    text = unescape(re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", _text(
+        (folder / "report.html").read_text()))))
+    traffic = pd.read_csv(folder / "traffic.csv").rename(columns=lambda c: c.split(" [")[0])
+    a = traffic[traffic["group"] == "all traffic"].iloc[0]
+    for crit, name in (("field3", "field 3"), ("liftoff", "lift-off")):
+        words = (f"{fmt(100 * a[f'p_{crit}'])} % of the crossings with {name} (95 %: "
+                 f"{fmt(100 * a[f'p_{crit}_low'])}-{fmt(100 * a[f'p_{crit}_high'])} %), about "
+                 f"{count(a[f'{crit}_per_day'])} a day")
+        assert words in text
+    for v in ("passenger-car", "heavy-truck"):
+        assert f"class {v}" in text
+    for label in pd.read_csv(folder / "bands.csv")["band_label"]:
+        assert label in text
+    assert "5,000 vehicles per day" in text and "quantiles 50 %, 85 % of each class's law" in text
+    assert "normal, 85th percentile 30 km/h, standard deviation 5 km/h, within 5-150 km/h" in text
+    # the verdict's colour follows the whole traffic's field-3 share against 1 %
+    html = (folder / "report.html").read_text()
+    level = "bad" if a["p_field3"] > 0.01 else ("warn" if a["p_field3_high"] > 0.01
+                                                or a["p_liftoff"] > 0.01 else "ok")
+    assert f'class="verdict {level}"' in html
+    assert html.count('<div class="fig">') == 5      # 2 classes, 2 bands, 1 distribution
+
+
+@pytest.mark.parametrize("contributions, words", [
+    ([0.0, 0.2, 0.3, 0.5], "The fastest 15 % of the traffic (speed bands 85-95 %, 95-100 %) "
+                           "carry 80 % of the field-3 crossings."),
+    ([0.1, 0.1, 0.1, 0.7], "The fastest 5 % of the traffic (speed band 95-100 %) carries "
+                           "70 % of the field-3 crossings."),
+    ([0.5, 0.35, 0.1, 0.05], ""),           # the risk is not with the fast: nothing said
+    ([0.0, 0.0, 0.0, 0.0], "")], ids=["two-bands", "one-band", "slow", "none"])
+def test_fleet_verdict_names_the_fastest_bands_that_carry_most_field3(contributions, words):
+    from bumpsim.reports.fleet import _fastest
+    bands = pd.DataFrame({"band": [0, 1, 2, 3],
+                          "band_label": ["0-50 %", "50-85 %", "85-95 %", "95-100 %"],
+                          "traffic_share": [0.5, 0.35, 0.1, 0.05],
+                          "contribution_field3": contributions})
+    assert _fastest(bands) == (" " + words if words else "")
+
+
+def test_count_words_for_people():
+    from bumpsim.reports.fleet import count
+    assert [count(v) for v in (1190.8, 100.0, 99.5, 3.0, float("nan"))] == [
+        "1,191", "100", "99.5", "3", "–"]

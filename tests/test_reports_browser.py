@@ -7,7 +7,7 @@ import pytest
 from browser import (assert_drawn, browser, figure_canvases, folders, page,  # noqa: F401
                      report_file, wait_for_figures)
 
-KINDS = ["crossing", "no-deficit", "study", "paper", "design", "multi"]
+KINDS = ["crossing", "no-deficit", "study", "fleet", "paper", "design", "multi"]
 
 
 @pytest.mark.parametrize("kind", KINDS, ids=KINDS)

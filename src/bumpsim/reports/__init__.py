@@ -8,6 +8,9 @@ its files (registry :data:`REPORT_KINDS`, tried in order):
     ``bumpsim paper``: ``study.json`` (written last) with ``claims.json`` and ``results.csv``.
 ``study``
     ``bumpsim study``: ``summary.json`` with ``aggregate.csv`` and ``rows.csv``.
+``fleet``
+    ``bumpsim study`` of a fleet study: ``summary.json`` with ``traffic.csv``, ``bands.csv``
+    and ``rows.csv``.
 ``design``
     ``bumpsim design``: ``summary.json`` with ``design.csv`` and ``ranking.csv``.
 ``crossing``
@@ -33,6 +36,7 @@ from typing import Callable, NamedTuple
 
 from .crossing import crossing_sections, is_crossing
 from .design import design_sections, is_design
+from .fleet import fleet_sections, is_fleet
 from .paper import is_paper, paper_sections
 from .study import is_study, study_sections
 
@@ -47,6 +51,7 @@ class ReportKind(NamedTuple):
 #: Report kinds by name, tried in this order (a paper folder also holds crossing folders).
 REPORT_KINDS = {"paper": ReportKind(is_paper, paper_sections, "Paper study"),
                 "study": ReportKind(is_study, study_sections, "Study"),
+                "fleet": ReportKind(is_fleet, fleet_sections, "Fleet study"),
                 "design": ReportKind(is_design, design_sections, "Speed-bump design"),
                 "crossing": ReportKind(is_crossing, crossing_sections, "Crossing")}
 
