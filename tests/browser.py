@@ -163,6 +163,22 @@ def folders(tmp_path_factory):
     return _FOLDERS
 
 
+#: The study files of the ``study`` and ``fleet`` folders (small: 40 m roads, dt = 1 ms).
+_STUDIES = {
+    "study": 'name = "tiny"\nvehicles = ["passenger-car", "heavy-truck"]\nspeeds_kmh = [20, 40]\n'
+             'roughness = ["very-good-principal"]\nrealisations = 3\nseed = 5\ndt = 1e-3\n'
+             'comfort = true\n[road]\nlength = 40.0\nobstacle_at = 15.0\n'
+             '[[obstacles]]\npreset = "it-50"\n',
+    "fleet": 'name = "tiny-fleet"\nroughness = ["very-good-principal"]\nobstacles = ["it-50"]\n'
+             'seed = 9\ndt = 1e-3\n[road]\nlength = 40.0\nobstacle_at = 15.0\n'
+             '[traffic]\nvehicles_per_day = 5000\nspeed_bands = { quantiles = [0.5, 0.85] }\n'
+             '[speed]\ndistribution = "p85"\nv85_kmh = 30.0\nstd_kmh = 5.0\n'
+             '[[fleet]]\nvehicle = "passenger-car"\nshare = 0.8\n'
+             '[[fleet]]\nvehicle = "heavy-truck"\nshare = 0.2\n'
+             'speed = { distribution = "normal", mean_kmh = 24.0, std_kmh = 4.0 }\n'
+             '[monte_carlo]\ncrossings = 22\nbatch_crossings = 20\n'}
+
+
 def _write_folders(root):
     out = {}
     out["crossing"] = root / "car40"
@@ -177,28 +193,12 @@ def _write_folders(root):
     out["no-deficit"] = root / "nod"
     _run(["simulate", "--vehicle", "passenger-car", "--speed", "50", "--profile", str(flat),
           "--no-plots", "--report", "--out", str(out["no-deficit"])])
-    study = root / "tiny.toml"
-    study.write_text(
-        'name = "tiny"\nvehicles = ["passenger-car", "heavy-truck"]\nspeeds_kmh = [20, 40]\n'
-        'roughness = ["very-good-principal"]\nrealisations = 3\nseed = 5\ndt = 1e-3\n'
-        'comfort = true\n[road]\nlength = 40.0\nobstacle_at = 15.0\n'
-        '[[obstacles]]\npreset = "it-50"\n')
-    out["study"] = root / "study"
-    _run(["study", str(study), "--out", str(out["study"]), "--workers", "1", "--no-progress",
-          "--no-plots", "--report"])
-    fleet = root / "fleet.toml"
-    fleet.write_text(
-        'name = "tiny-fleet"\nroughness = ["very-good-principal"]\nobstacles = ["it-50"]\n'
-        'seed = 9\ndt = 1e-3\n[road]\nlength = 40.0\nobstacle_at = 15.0\n'
-        '[traffic]\nvehicles_per_day = 5000\nspeed_bands = { quantiles = [0.5, 0.85] }\n'
-        '[speed]\ndistribution = "p85"\nv85_kmh = 30.0\nstd_kmh = 5.0\n'
-        '[[fleet]]\nvehicle = "passenger-car"\nshare = 0.8\n'
-        '[[fleet]]\nvehicle = "heavy-truck"\nshare = 0.2\n'
-        'speed = { distribution = "normal", mean_kmh = 24.0, std_kmh = 4.0 }\n'
-        '[monte_carlo]\ncrossings = 22\nbatch_crossings = 20\n')
-    out["fleet"] = root / "fleet"
-    _run(["study", str(fleet), "--out", str(out["fleet"]), "--workers", "1", "--no-progress",
-          "--no-plots", "--report"])
+    for kind, text in _STUDIES.items():
+        study = root / f"{kind}.toml"
+        study.write_text(text)
+        out[kind] = root / kind
+        _run(["study", str(study), "--out", str(out[kind]), "--workers", "1", "--no-progress",
+              "--no-plots", "--report"])
     out["paper"] = root / "paper"
     # both vehicles and two speeds: every claim of the paper has its pairs to compare
     _run(["paper", "--out", str(out["paper"]), "--realisations", "2", "--speeds", "35", "60",
