@@ -452,3 +452,13 @@ def test_critical_speed_bad_input():
         critical_speed("passenger-car", criterion="comfort")
     with pytest.raises(InputError, match="maximum speed"):
         critical_speed("passenger-car", min_speed_kmh=50, max_speed_kmh=40)
+
+
+@pytest.mark.parametrize("change, words", [
+    ({"keep_timeseries": True}, "keep_timeseries: must be one of none, first, all, got true"),
+    ({"speeds_kmh": [30, False]}, "speeds_kmh[1]: must be a number [km/h], got false")],
+    ids=["keep-bool", "speed-bool"])
+def test_a_toml_boolean_is_quoted_as_the_user_wrote_it(change, words):
+    with pytest.raises(InputError) as err:
+        study_from_dict(small(**change))
+    assert words in str(err.value)

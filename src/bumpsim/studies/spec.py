@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from ..errors import InputError
+from ..errors import InputError, shown
 from ..vehicles import Vehicle
 
 __all__ = ["Study", "ObstacleSpec", "DriverSpec", "load_study", "study_from_dict",
@@ -77,26 +77,26 @@ def _err(key, msg):
 
 def _number(key, value, unit, *, positive=True, allow_zero=False):
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _err(key, f"must be a number [{unit}], got {value!r}")
+        raise _err(key, f"must be a number [{unit}], got {shown(value)}")
     v = float(value)
     if not math.isfinite(v):
-        raise _err(key, f"must be finite [{unit}], got {value!r}")
+        raise _err(key, f"must be finite [{unit}], got {shown(value)}")
     if positive and (v < 0 or (v == 0 and not allow_zero)):
-        raise _err(key, f"must be {'>= 0' if allow_zero else '> 0'} [{unit}], got {value!r}")
+        raise _err(key, f"must be {'>= 0' if allow_zero else '> 0'} [{unit}], got {shown(value)}")
     return v
 
 
 def _integer(key, value, minimum):
     if isinstance(value, bool) or not isinstance(value, int):
-        raise _err(key, f"must be an integer >= {minimum}, got {value!r}")
+        raise _err(key, f"must be an integer >= {minimum}, got {shown(value)}")
     if value < minimum:
-        raise _err(key, f"must be an integer >= {minimum}, got {value!r}")
+        raise _err(key, f"must be an integer >= {minimum}, got {shown(value)}")
     return int(value)
 
 
 def _table(key, value, allowed):
     if not isinstance(value, dict):
-        raise _err(key, f"must be a table, got {value!r}")
+        raise _err(key, f"must be a table, got {shown(value)}")
     unknown = sorted(set(value) - allowed)
     if unknown:
         raise _err(f"{key}.{unknown[0]}" if key else unknown[0],
@@ -108,10 +108,10 @@ def _string_list(key, value):
     if isinstance(value, str):
         value = [value]
     if not isinstance(value, list) or not value:
-        raise _err(key, f"must be a non-empty list, got {value!r}")
+        raise _err(key, f"must be a non-empty list, got {shown(value)}")
     for i, v in enumerate(value):
         if not isinstance(v, str) or not v.strip():
-            raise _err(f"{key}[{i}]", f"must be a non-empty string, got {v!r}")
+            raise _err(f"{key}[{i}]", f"must be a non-empty string, got {shown(v)}")
     return [v.strip() for v in value]
 
 
@@ -420,7 +420,7 @@ def _speeds(value, key="speeds_kmh"):
             raise _err(key, f"gives {len(speeds)} speeds; at most {MAX_SPEEDS}")
     else:
         raise _err(key, f"must be a list of speeds [km/h] or a table {{start, stop, step}}, "
-                        f"got {value!r}")
+                        f"got {shown(value)}")
     for i, v in enumerate(speeds):
         if not MIN_SPEED_KMH <= v <= MAX_SPEED_KMH:
             where = f"{key}[{i}]" if isinstance(value, list) else key
@@ -445,7 +445,7 @@ def _roughness(value):
                 raise _err(f"roughness[{i}]", str(exc)) from None
             norm = name.upper() if len(name) == 1 else name.lower()
         if norm in out:
-            raise _err(f"roughness[{i}]", f"{norm!r} is given twice")
+            raise _err(f"roughness[{i}]", f"{shown(norm)} is given twice")
         out.append(norm)
     return tuple(out)
 
@@ -468,7 +468,7 @@ def _vehicles(value, base_dir):
         except InputError as exc:
             raise _err(f"vehicles[{i}]", str(exc)) from None
         if any(o.name == v.name for o in out):
-            raise _err(f"vehicles[{i}]", f"vehicle name {v.name!r} is used twice (give each "
+            raise _err(f"vehicles[{i}]", f"vehicle name {shown(v.name)} is used twice (give each "
                                          f"vehicle file a distinct 'name')")
         out.append(v)
     return tuple(out)
@@ -480,7 +480,7 @@ def _obstacles(value, default_at):
     if isinstance(value, (str, dict)):
         value = [value]
     if not isinstance(value, list) or not value:
-        raise _err("obstacles", f"must be a non-empty list of names or tables, got {value!r}")
+        raise _err("obstacles", f"must be a non-empty list of names or tables, got {shown(value)}")
     out = []
     for i, entry in enumerate(value):
         key = f"obstacles[{i}]"
@@ -494,15 +494,15 @@ def _obstacles(value, default_at):
         if "preset" in entry:
             name = entry["preset"]
             if not isinstance(name, str):
-                raise _err(f"{key}.preset", f"must be a string, got {name!r}")
+                raise _err(f"{key}.preset", f"must be a string, got {shown(name)}")
             if "shape" in entry:
                 if not isinstance(entry["shape"], str):
-                    raise _err(f"{key}.shape", f"must be a string, got {entry['shape']!r}")
+                    raise _err(f"{key}.shape", f"must be a string, got {shown(entry['shape'])}")
                 opts["shape"] = entry["shape"]
         else:
             name = entry["shape"]
             if not isinstance(name, str):
-                raise _err(f"{key}.shape", f"must be a string, got {name!r}")
+                raise _err(f"{key}.shape", f"must be a string, got {shown(name)}")
             for k in ("length", "height"):
                 if k not in entry:
                     raise _err(f"{key}.{k}", "missing (a shape needs length and height [m])")
@@ -517,7 +517,7 @@ def _obstacles(value, default_at):
                 opts[k] = _number(f"{key}.{k}", entry[k], unit, positive=False)
         if "ramp" in entry:
             if not isinstance(entry["ramp"], str):
-                raise _err(f"{key}.ramp", f"must be a string, got {entry['ramp']!r}")
+                raise _err(f"{key}.ramp", f"must be a string, got {shown(entry['ramp'])}")
             opts["ramp"] = entry["ramp"]
         at = _number(f"{key}.at", entry.get("at", default_at), "m", allow_zero=True)
         count = _integer(f"{key}.count", entry.get("count", 1), 1)
@@ -530,14 +530,14 @@ def _obstacles(value, default_at):
             spacing = _number(f"{key}.spacing", entry["spacing"], "m")
         label = entry.get("label", name)
         if not isinstance(label, str) or not label.strip():
-            raise _err(f"{key}.label", f"must be a non-empty string, got {label!r}")
+            raise _err(f"{key}.label", f"must be a non-empty string, got {shown(label)}")
         spec = ObstacleSpec(label.strip(), name, at, opts, count, spacing)
         try:
             spec.build()
         except InputError as exc:
             raise _err(key, str(exc)) from None
         if any(o.label == spec.label for o in out):
-            raise _err(f"{key}.label", f"obstacle label {spec.label!r} is used twice (set "
+            raise _err(f"{key}.label", f"obstacle label {shown(spec.label)} is used twice (set "
                                        f"'label' to tell them apart)")
         out.append(spec)
     return tuple(out)
@@ -645,9 +645,9 @@ def study_from_dict(data: dict, *, base_dir=None, default_name="study") -> Study
             raise _err(k, "missing (required)")
     name = data.get("name", default_name)
     if not isinstance(name, str):
-        raise _err("name", f"must be a string, got {name!r}")
+        raise _err("name", f"must be a string, got {shown(name)}")
     if "description" in data and not isinstance(data["description"], str):
-        raise _err("description", f"must be a string, got {data['description']!r}")
+        raise _err("description", f"must be a string, got {shown(data['description'])}")
     road = _table("road", data.get("road", {}), _ROAD_KEYS)
     length = _number("road.length", road.get("length", 200.0), "m")
     if length > MAX_ROAD_LENGTH:
@@ -666,7 +666,7 @@ def study_from_dict(data: dict, *, base_dir=None, default_name="study") -> Study
     from ..road.synthesis import SYNTHESIS_METHODS
     if not isinstance(method, str) or method not in SYNTHESIS_METHODS:
         raise _err("road.method", f"must be one of {', '.join(SYNTHESIS_METHODS)}, "
-                                  f"got {method!r}")
+                                  f"got {shown(method)}")
     fade_in = _number("road.fade_in", road.get("fade_in", 0.0), "m", allow_zero=True)
     deficit = _table("deficit", data.get("deficit", {}), _DEFICIT_KEYS)
     seg = _number("deficit.segment_length", deficit.get("segment_length", 0.40), "m")
@@ -678,11 +678,11 @@ def study_from_dict(data: dict, *, base_dir=None, default_name="study") -> Study
                                                  f"got {covered:g}")
     thr = deficit.get("thresholds", [20.0, 60.0])
     if not isinstance(thr, list) or len(thr) != 2:
-        raise _err("deficit.thresholds", f"must be a list [T1, T2] [%], got {thr!r}")
+        raise _err("deficit.thresholds", f"must be a list [T1, T2] [%], got {shown(thr)}")
     t1 = _number("deficit.thresholds[0]", thr[0], "%", allow_zero=True)
     t2 = _number("deficit.thresholds[1]", thr[1], "%", allow_zero=True)
     if not t1 <= t2 <= 100:
-        raise _err("deficit.thresholds", f"must satisfy 0 <= T1 <= T2 <= 100 [%], got {thr!r}")
+        raise _err("deficit.thresholds", f"must satisfy 0 <= T1 <= T2 <= 100 [%], got {shown(thr)}")
 
     if fleet is None:
         vehicles = _vehicles(data["vehicles"], base_dir)
@@ -707,27 +707,28 @@ def study_from_dict(data: dict, *, base_dir=None, default_name="study") -> Study
                          f"default is {STUDY_DT:g} s)")
     keep = data.get("keep_timeseries", "none")
     if not isinstance(keep, str) or keep not in KEEP_CHOICES:
-        raise _err("keep_timeseries", f"must be one of {', '.join(KEEP_CHOICES)}, got {keep!r}")
+        raise _err("keep_timeseries",
+                   f"must be one of {', '.join(KEEP_CHOICES)}, got {shown(keep)}")
     chunk = _integer("chunk_crossings", data.get("chunk_crossings", DEFAULT_CHUNK_CROSSINGS), 1)
     from ..enveloping import CONTACT_MODELS
     contact = data.get("contact", "point")
     if not isinstance(contact, str) or contact not in CONTACT_MODELS:
-        raise _err("contact", f"must be one of {', '.join(CONTACT_MODELS)}, got {contact!r}")
+        raise _err("contact", f"must be one of {', '.join(CONTACT_MODELS)}, got {shown(contact)}")
     driver = None
     if "driver" in data:
         driver, vehicles = _driver(data["driver"], vehicles, speeds, obstacles)
     if contact != "point":
         for i, v in enumerate(vehicles):
             if callable(getattr(v, "tyre_roads", None)):
-                raise _err("contact", f"{contact!r} is available for the half car only; "
+                raise _err("contact", f"{shown(contact)} is available for the half car only; "
                                       f"vehicles[{i}] ({v.name}) is a full car with point "
                                       f"tyres (use contact = \"point\")")
     comfort = data.get("comfort", False)
     if not isinstance(comfort, bool):
-        raise _err("comfort", f"must be true or false, got {comfort!r}")
+        raise _err("comfort", f"must be true or false, got {shown(comfort)}")
     integrator = data.get("method", "newmark")
     if not isinstance(integrator, str) or integrator not in ("newmark", "exact"):
-        raise _err("method", f'must be "newmark" or "exact", got {integrator!r}')
+        raise _err("method", f'must be "newmark" or "exact", got {shown(integrator)}')
     if integrator == "exact" and driver is not None:
         raise _err("method", '"exact" needs a constant speed (a road input piecewise linear in '
                              'time); a study with [driver] runs with method = "newmark"')

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 from scipy.special import ndtr, ndtri
 
-from ..errors import InputError
+from ..errors import InputError, shown
 
 __all__ = ["SpeedDistribution", "SPEED_DISTRIBUTIONS", "SpeedBands", "FleetClass",
            "MonteCarlo", "Fleet", "Draw", "fleet_from_dict", "speed_distribution",
@@ -61,26 +61,27 @@ def _err(key, msg):
 
 def _number(key, value, unit, *, minimum=None, strict=True, maximum=None):
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _err(key, f"must be a number [{unit}], got {value!r}")
+        raise _err(key, f"must be a number [{unit}], got {shown(value)}")
     v = float(value)
     if not math.isfinite(v):
-        raise _err(key, f"must be finite [{unit}], got {value!r}")
+        raise _err(key, f"must be finite [{unit}], got {shown(value)}")
     if minimum is not None and (v < minimum or (strict and v == minimum)):
-        raise _err(key, f"must be {'>' if strict else '>='} {minimum:g} [{unit}], got {value!r}")
+        raise _err(key, f"must be {'>' if strict else '>='} {minimum:g} [{unit}], "
+                        f"got {shown(value)}")
     if maximum is not None and v > maximum:
-        raise _err(key, f"must be <= {maximum:g} [{unit}], got {value!r}")
+        raise _err(key, f"must be <= {maximum:g} [{unit}], got {shown(value)}")
     return v
 
 
 def _integer(key, value, minimum):
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise _err(key, f"must be an integer >= {minimum}, got {value!r}")
+        raise _err(key, f"must be an integer >= {minimum}, got {shown(value)}")
     return int(value)
 
 
 def _table(key, value, allowed):
     if not isinstance(value, dict):
-        raise _err(key, f"must be a table, got {value!r}")
+        raise _err(key, f"must be a table, got {shown(value)}")
     unknown = sorted(set(value) - set(allowed))
     if unknown:
         raise _err(f"{key}.{unknown[0]}", f"unknown key (known: {', '.join(sorted(allowed))})")
@@ -232,7 +233,7 @@ class _Histogram:
     def parse(key, t, base_dir):
         ref = _need(key, t, "file")
         if not isinstance(ref, str) or not ref.strip():
-            raise _err(f"{key}.file", f"must be a CSV file name, got {ref!r}")
+            raise _err(f"{key}.file", f"must be a CSV file name, got {shown(ref)}")
         path = Path(ref)
         if not path.is_absolute() and base_dir is not None:
             path = Path(base_dir) / path
@@ -312,10 +313,10 @@ def read_histogram(path, key="histogram"):
             s, c = float(row[0]), float(row[1])
         except ValueError:
             raise _err(key, f"{path}: data line {i}: need two numbers 'speed_kmh,count', got "
-                            f"{','.join(row)!r}") from None
+                            f"{shown(','.join(row))}") from None
         if not (math.isfinite(s) and math.isfinite(c)) or s <= 0 or c < 0:
             raise _err(key, f"{path}: data line {i}: need speed_kmh > 0 and count >= 0, got "
-                            f"{','.join(row)!r}")
+                            f"{shown(','.join(row))}")
         speeds.append(s)
         counts.append(c)
     if len(speeds) < 2:
@@ -352,7 +353,7 @@ def speed_distribution(table, key="speed", base_dir=None) -> SpeedDistribution:
     kind = _need(key, table, "distribution")
     if kind not in SPEED_DISTRIBUTIONS:
         raise _err(f"{key}.distribution", f"must be one of {', '.join(SPEED_DISTRIBUTIONS)}, "
-                                          f"got {kind!r}")
+                                          f"got {shown(kind)}")
     law = SPEED_DISTRIBUTIONS[kind]
     extra = sorted(set(table) - {"distribution", "min_kmh", "max_kmh", *law.keys})
     if extra:
@@ -430,13 +431,14 @@ def _bands(value) -> SpeedBands:
         raise _err(key, "give either quantiles = [...] or edges_kmh = [...]")
     kind, vals = next(iter(value.items()))
     if not isinstance(vals, list) or not vals:
-        raise _err(f"{key}.{kind}", f"must be a non-empty list, got {vals!r}")
+        raise _err(f"{key}.{kind}", f"must be a non-empty list, got {shown(vals)}")
     unit = "-" if kind == "quantiles" else "km/h"
     out = [_number(f"{key}.{kind}[{i}]", v, unit, minimum=0) for i, v in enumerate(vals)]
     if kind == "quantiles" and any(v >= 1 for v in out):
-        raise _err(f"{key}.{kind}", f"quantiles must lie strictly between 0 and 1, got {vals!r}")
+        raise _err(f"{key}.{kind}",
+                   f"quantiles must lie strictly between 0 and 1, got {shown(vals)}")
     if any(b <= a for a, b in zip(out, out[1:])):
-        raise _err(f"{key}.{kind}", f"must be ascending and distinct, got {vals!r}")
+        raise _err(f"{key}.{kind}", f"must be ascending and distinct, got {shown(vals)}")
     return SpeedBands(kind, tuple(out))
 
 
@@ -617,7 +619,7 @@ def fleet_from_dict(data: dict, base_dir=None) -> Fleet:
         _table(key, e, _FLEET_ENTRY_KEYS)
         ref = _need(key, e, "vehicle")
         if not isinstance(ref, str) or not ref.strip():
-            raise _err(f"{key}.vehicle", f"must be a preset name or a TOML file, got {ref!r}")
+            raise _err(f"{key}.vehicle", f"must be a preset name or a TOML file, got {shown(ref)}")
         ref = ref.strip()
         if ref.lower().endswith(".toml") and base_dir is not None \
                 and not Path(ref).is_absolute():
@@ -627,7 +629,7 @@ def fleet_from_dict(data: dict, base_dir=None) -> Fleet:
         except InputError as exc:
             raise _err(f"{key}.vehicle", str(exc)) from None
         if any(c.name == veh.name for c in classes):
-            raise _err(f"{key}.vehicle", f"vehicle name {veh.name!r} is used twice")
+            raise _err(f"{key}.vehicle", f"vehicle name {shown(veh.name)} is used twice")
         share = _number(f"{key}.share", _need(key, e, "share"), "-", minimum=0, maximum=1)
         if "speed" in e:
             speed = speed_distribution(e["speed"], f"{key}.speed", base_dir)
@@ -667,14 +669,14 @@ def fleet_from_dict(data: dict, base_dir=None) -> Fleet:
                                                   f"({crossings}), got {batch}")
     strat = mc.get("stratified", True)
     if not isinstance(strat, bool):
-        raise _err("monte_carlo.stratified", f"must be true or false, got {strat!r}")
+        raise _err("monte_carlo.stratified", f"must be true or false, got {shown(strat)}")
     mps = _integer("monte_carlo.min_per_stratum", mc.get("min_per_stratum", 2), 1)
     alloc = mc.get("allocation", "proportional")
     if not isinstance(alloc, str) or alloc not in ALLOCATIONS:
         raise _err("monte_carlo.allocation", f"must be one of {', '.join(ALLOCATIONS)}, got "
-                                             f"{alloc!r}")
+                                             f"{shown(alloc)}")
     if alloc != "proportional" and not strat:
-        raise _err("monte_carlo.allocation", f"{alloc!r} needs stratified sampling "
+        raise _err("monte_carlo.allocation", f"{shown(alloc)} needs stratified sampling "
                                              f"(monte_carlo.stratified = true)")
     fleet = Fleet(tuple(classes), bands, volume,
                   MonteCarlo(crossings, batch, target, strat, mps, alloc), limit)
