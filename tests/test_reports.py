@@ -252,3 +252,21 @@ def test_count_words_for_people():
     from bumpsim.reports.fleet import count
     assert [count(v) for v in (1190.8, 100.0, 99.5, 3.0, float("nan"))] == [
         "1,191", "100", "99.5", "3", "–"]
+
+
+def test_fleet_verdict_names_no_most_exposed_class_when_none_is_exposed():
+    from bumpsim.reports.fleet import _verdict
+    traffic = pd.DataFrame({"_sc": ["none, sine"] * 3,
+                            "group": ["all traffic", "passenger-car", "heavy-truck"],
+                            **{f"p_{c}{s}": [0.0, 0.0, 0.0] for c in ("field3", "liftoff")
+                               for s in ("", "_low")},
+                            **{f"p_{c}_high": [0.0234, 0.04, 0.05] for c in ("field3", "liftoff")}})
+    bands = pd.DataFrame({"_sc": ["none, sine"] * 2, "band": [0, 1],
+                          "band_label": ["0-50 %", "50-100 %"], "traffic_share": [0.5, 0.5],
+                          "contribution_field3": [0.0, 0.0]})
+    (line,) = _verdict(traffic, bands)
+    assert line == ("none, sine: 0 % of the crossings with field 3 (95 %: 0-2.34 %); 0 % of the "
+                    "crossings with lift-off (95 %: 0-2.34 %).")
+    traffic.loc[2, "p_field3"] = 0.2
+    assert "The most exposed class is heavy-truck (20.0 % in field 3)." in _verdict(traffic,
+                                                                                   bands)[0]

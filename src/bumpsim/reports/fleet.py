@@ -154,7 +154,7 @@ def _verdict(traffic, bands):
             parts.append(text)
         line = f"{sc}: " + "; ".join(parts) + "."
         classes = t[t["group"] != "all traffic"]
-        if len(classes) > 1:
+        if len(classes) > 1 and classes["p_field3"].max() > 0:
             worst = classes.loc[classes["p_field3"].idxmax()]
             line += (f" The most exposed class is {worst['group']} "
                      f"({fmt(100 * worst['p_field3'])} % in field 3).")
@@ -262,7 +262,7 @@ def fleet_sections(page, folders):
         "warn" if ((allt["p_field3_high"] > FIELD3_TARGET)
                    | (allt["p_liftoff"] > FIELD3_TARGET)).any() else "ok")
     page.verdict(_verdict(traffic, bands), level)
-    page.caption(f"Red: more than {fmt(100 * FIELD3_TARGET)} % of the crossings reach field 3 "
+    page.caption(f"Red: more than {100 * FIELD3_TARGET:g} % of the crossings reach field 3 "
                  f"(the default target of bumpsim critical-speed --fleet, which finds the "
                  f"speed limit that keeps the share under it); amber: the interval or the "
                  f"lift-off share exceeds it.")
