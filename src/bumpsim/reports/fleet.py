@@ -124,9 +124,14 @@ def _inputs(meta, folder):
     if mc.get("stratified", True):
         design += f", {mc.get('allocation', 'proportional')} allocation"
     target = mc.get("target_halfwidth")
-    pairs.append(("sampling", f"{design}; batches of {mc.get('batch_crossings', '?')} "
-                  f"crossings, at most {mc.get('crossings', '?')} per scenario"
-                  + (f", until every 95 % half-width <= {_g(target)}" if target else "")))
+    asked = mc.get("batch_crossings", "?")
+    runs = [sc for sc in meta["_summary"].get("scenarios", []) if sc.get("batches")]
+    size = runs[0]["crossings"] // runs[0]["batches"] if runs else asked
+    batch = (f"batches of {size} crossings" if size == asked else
+             f"batches of {size} crossings ({asked} asked, each stratum's share rounded)")
+    pairs.append(("sampling", f"{design}; {batch}, at most {mc.get('crossings', '?')} per "
+                  f"scenario" + (f", until every 95 % half-width <= {_g(target)}"
+                                 if target else "")))
     pairs.append(("crossings run", f"{meta['_summary'].get('n_crossings', '?')}"))
     method = st.get("method", "newmark")
     pairs.append(("integrator", "exact (metrics-only path: exact between road samples and "
