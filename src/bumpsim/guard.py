@@ -422,9 +422,7 @@ def study_estimate(study, *, workers=1, plots=True, what=None) -> Estimate:
     """
     from .studies.run import count_chunks
     n = float(study.n_crossings)
-    n_roads = sum(study.n_realisations(r) for r in study.roughness)
     L = study.road_length
-    speeds = np.asarray(study.speeds_kmh, dtype=float)
     driver = getattr(study, "driver", None)
     # per vehicle and obstacle: the travel time of every speed [s] (under a driver model from
     # its speed profile, SpeedProfile.driver: the slow stretch at the bump counts)
@@ -440,11 +438,12 @@ def study_estimate(study, *, workers=1, plots=True, what=None) -> Estimate:
     exact_share = (1.0 - n_series / n) if exact and n else 0.0
     pieces_total = 0.0
     exact_seconds = 0.0
-    for v in study.vehicles:
+    classes = speed_weights(study)
+    for v, speeds, weights in classes:
         system = v.system()
         if exact_share:
             per = exact_pieces(system, L, study.road_dx)
-            count = n_roads * speeds.size * len(study.obstacles) * exact_share
+            count = float(np.sum(weights)) * len(study.obstacles) * exact_share
             pieces_total += per * count
             exact_seconds += count * (EXACT_CROSSING_SECONDS + EXACT_PIECE_SECONDS
                                       * exact_piece_factor(system) * per)
@@ -460,7 +459,7 @@ def study_estimate(study, *, workers=1, plots=True, what=None) -> Estimate:
                 built = ob.build()
                 extent = max(o.end for o in built) - min(o.start for o in built) + v.wheelbase
                 times = np.atleast_1d(driver.travel_time(speeds, travel, extent))
-            steps_v = _finite(n_roads * float(np.sum(times)) / study.dt) * (1.0 - exact_share)
+            steps_v = _finite(float(np.sum(weights * times)) / study.dt) * (1.0 - exact_share)
             steps_total += steps_v
             work += steps_v * time_factor(system)
             longest = crossing_steps(float(np.max(times)), 1.0, study.dt)
@@ -478,7 +477,8 @@ def study_estimate(study, *, workers=1, plots=True, what=None) -> Estimate:
                   + SAMPLE_MEMORY * samples
                   + (OUTPUT_ROW_MEMORY * columns * rows_one
                      if study.keep_timeseries != "none" else 0))
-    rows = float(study.n_rows) if study.fleet is None else 2 * n
+    rows = float(study.n_rows) if study.fleet is None else n * sum(
+        c.share * study.tyres_of(c.vehicle) for c in study.fleet.classes)
     memory = BASE_MEMORY + min(workers, max(1, count_chunks(study))) * per_worker \
         + 600.0 * rows   # the main process reads every row for the final tables
     disk = STUDY_ROW_DISK * rows + PARQUET_ROW_DISK * columns * n_series * rows_one
@@ -489,16 +489,20 @@ def study_estimate(study, *, workers=1, plots=True, what=None) -> Estimate:
     steps_total = _finite(steps_total + pieces_total)
     why = []
     if steps_one > 1e6:
-        key = "driver.approach_kmh and bump_kmh" if driver is not None else "speeds_kmh"
+        key = ("driver.approach_kmh and bump_kmh" if driver is not None else
+               "the fleet's speed laws" if study.fleet is not None else "speeds_kmh")
+        slowest = min(float(np.min(speeds)) for _, speeds, _ in classes)
         why.append(f"{_count(steps_one)} steps per crossing: road.length {L:g} m at "
-                   f"{min(study.speeds_kmh):g} km/h ({key}) with dt {study.dt:g} s")
+                   f"{slowest:g} km/h ({key}) with dt {study.dt:g} s")
     if segments > 1e5:
         why.append(f"{_count(segments)} D(%) segments: deficit.covered_length / "
                    f"deficit.segment_length")
     if samples > 1e7:
         why.append(f"{_count(samples)} road samples: road.length / road.dx")
     if n > MAX_CROSSINGS:
-        why.append(f"vehicles x speeds_kmh x obstacles x roughness x realisations = "
+        why.append(f"roughness x obstacles x monte_carlo.crossings = {_count(n)}"
+                   if study.fleet is not None else
+                   f"vehicles x speeds_kmh x obstacles x roughness x realisations = "
                    f"{_count(n)}")
     if n_series * rows_one > 1e7:
         why.append(f"keep_timeseries = {study.keep_timeseries!r} keeps "
@@ -507,6 +511,28 @@ def study_estimate(study, *, workers=1, plots=True, what=None) -> Estimate:
                     _finite(disk), _finite(seconds), steps_per_crossing=steps_one,
                     chunks=float(count_chunks(study)), why=why,
                     step_word="pieces" if exact_share == 1.0 else "steps")
+
+
+#: Quantiles of a fleet class's speed law at which its crossings are estimated [-].
+FLEET_SPEED_QUANTILES = (np.arange(32) + 0.5) / 32
+
+
+def speed_weights(study) -> list:
+    """``(vehicle, speeds [km/h], crossings at each speed per obstacle)`` of every vehicle.
+
+    A grid study: its speeds, each on every road realisation of every roughness level. A
+    fleet study: each class at the 32 quantile midpoints of its speed law, sharing the class's
+    part (its share of the vehicles) of the cap of crossings equally; the slow quantiles, whose
+    crossings take longest, are in.
+    """
+    if study.fleet is None:
+        n_roads = float(sum(study.n_realisations(r) for r in study.roughness))
+        speeds = np.asarray(study.speeds_kmh, dtype=float)
+        return [(v, speeds, np.full(speeds.size, n_roads)) for v in study.vehicles]
+    per_obstacle = study.n_crossings / max(len(study.obstacles), 1)
+    k = FLEET_SPEED_QUANTILES.size
+    return [(c.vehicle, np.asarray(c.speed.ppf(FLEET_SPEED_QUANTILES), dtype=float),
+             np.full(k, per_obstacle * c.share / k)) for c in study.fleet.classes]
 
 
 def critical_speed_estimate(*, length, wheelbase, min_speed_kmh, max_speed_kmh, scan_step_kmh,

@@ -87,18 +87,11 @@ def _run(args) -> int:
     if args.scheduler is not None and not args.scheduler.strip():
         raise InputError("--scheduler needs an address such as tcp://127.0.0.1:8786")
     workers = args.workers or os.cpu_count() or 1
-    if study.fleet is None:
-        est = guard.study_estimate(study, workers=1 if args.scheduler else workers,
-                                   plots=not args.no_plots)
-        est.what = f"{args.study}: study {study.name}"
-        guard.check(est, force=args.force)
-    else:   # a fleet study: at most its crossing cap
-        est = None
-        if study.n_crossings > guard.MAX_CROSSINGS and not args.force:
-            raise guard.ResourceError(
-                f"{args.study}: study {study.name} refused: up to {study.n_crossings:,} "
-                f"crossings exceed {guard.MAX_CROSSINGS:,} (monte_carlo.crossings); use "
-                f"--force to run it anyway")
+    # a fleet study is estimated up to its cap of crossings (an adaptive one may stop sooner)
+    est = guard.study_estimate(study, workers=1 if args.scheduler else workers,
+                               plots=not args.no_plots)
+    est.what = f"{args.study}: study {study.name}"
+    guard.check(est, force=args.force)
     for vehicle in study.vehicles:
         if (advice := step_advice(vehicle, study.dt)) is not None:
             print(f"bumpsim study: warning: {advice} (key dt)", file=sys.stderr)
@@ -114,9 +107,9 @@ def _run(args) -> int:
               f"{len(study.roughness)} roughness x {len(study.obstacles)} obstacles, up to "
               f"{study.realisations} realisations), dt = {study.dt:g} s -> {args.out}",
               file=sys.stderr)
-    if est is not None:
-        where = f"Dask {args.scheduler}" if args.scheduler else f"{workers} worker(s)"
-        print(f"bumpsim study: {est.describe()} on {where}", file=sys.stderr)
+    where = f"Dask {args.scheduler}" if args.scheduler else f"{workers} worker(s)"
+    cap = " (up to the cap)" if study.fleet is not None else ""
+    print(f"bumpsim study: {est.describe()}{cap} on {where}", file=sys.stderr)
 
     def say(message):
         print(f"bumpsim study: {message}", file=sys.stderr)
