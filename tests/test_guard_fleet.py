@@ -109,3 +109,51 @@ def test_a_fleet_study_prints_its_estimate_and_an_enormous_one_is_refused(tmp_pa
     err = capsys.readouterr().err
     assert any(line.startswith("bumpsim study: estimate: ") and "(up to the cap)" in line
                for line in err.splitlines()), err
+
+
+def test_the_fleet_limit_search_is_estimated_at_its_slowest_limit_and_every_point():
+    from bumpsim.studies.critical_fleet import fleet_speed_limit
+    d = fleet(traffic={"speed_limit_kmh": 30.0}, roughness=["very-good-principal"],
+              obstacles=["it-50"])
+    s = study_from_dict(d)
+    seen = []
+
+    def on_start(slowest):
+        seen.append(slowest)
+        raise KeyboardInterrupt           # stop before any crossing runs
+
+    with pytest.raises(KeyboardInterrupt):
+        fleet_speed_limit(s, min_limit_kmh=12.0, max_limit_kmh=50.0, scan_step_kmh=10.0,
+                          tolerance_kmh=1.0, on_start=on_start)
+    (slowest,) = seen
+    # the shift model at 12 km/h: every class's speeds 18 km/h lower than at the posted 30
+    for c0, c in zip(s.fleet.classes, slowest.fleet.classes):
+        u = np.array([0.3, 0.5, 0.85])
+        np.testing.assert_allclose(c.speed.ppf(u), np.maximum(c0.speed.ppf(u) - 18.0,
+                                                              c0.speed.min_kmh), rtol=1e-12)
+    est = guard.fleet_limit_estimate(slowest, min_limit_kmh=12.0, max_limit_kmh=50.0,
+                                     scan_step_kmh=10.0, tolerance_kmh=1.0)
+    one = guard.study_estimate(slowest, plots=False)
+    n_limits = 5 + 4                      # scan 12, 22, 32, 42, 50; bisection 10 -> 1.25 km/h
+    assert est.steps == pytest.approx(n_limits * one.steps, rel=1e-12)
+    assert est.crossings == n_limits * one.crossings
+    assert est.seconds == pytest.approx(guard.START_SECONDS
+                                        + n_limits * (one.seconds - guard.START_SECONDS))
+    # slower speeds, longer crossings: the search costs more than the study at its own speeds
+    assert one.steps > guard.study_estimate(s, plots=False).steps
+
+
+def test_an_enormous_fleet_limit_search_is_refused_in_one_line(tmp_path, capsys):
+    toml = tmp_path / "f.toml"
+    toml.write_text(
+        'name = "huge"\nroughness = ["very-good-principal"]\nobstacles = ["it-50"]\n'
+        'dt = 1e-6\n[road]\nlength = 2000.0\nobstacle_at = 100.0\n'
+        '[traffic]\nspeed_limit_kmh = 30\n'
+        '[speed]\ndistribution = "normal"\nmean_kmh = 30.0\nstd_kmh = 4.0\n'
+        '[[fleet]]\nvehicle = "passenger-car"\nshare = 1.0\n'
+        '[monte_carlo]\ncrossings = 2000\nbatch_crossings = 1000\n')
+    assert main(["critical-speed", "--fleet", str(toml)]) == 2
+    err = capsys.readouterr().err
+    (line,) = [e for e in err.splitlines() if "error" in e]
+    assert "critical-speed --fleet refused" in line and "use --force" in line
+    assert "Traceback" not in err

@@ -80,7 +80,8 @@ STUDY_ROW_DISK = 420.0       # [bytes / row] a study row: Parquet chunk + rows.c
 SEGMENT_MEMORY = 400.0       # [bytes / segment] a D(%) segment (table row, masks)
 SAMPLE_MEMORY = 120.0        # [bytes / sample] a road sample (synthesis spectra, profile)
 STEP_SECONDS = 3.5e-6        # [s / step] simulate at full resolution
-STUDY_STEP_SECONDS = 2.6e-6  # [s / step] a study crossing (dt 1 ms, synthesis included)
+STUDY_STEP_SECONDS = 2.5e-7  # [s / step] a study crossing on the grid (Newmark, one worker)
+STUDY_CROSSING_SECONDS = 2.5e-3  # [s / crossing] its road synthesis, D(%), rows
 PLOT_STEP_SECONDS = 5.5e-6   # [s / step] more when the plots are drawn
 START_SECONDS = 1.0          # [s] imports and kernel load
 EXACT_PIECE_SECONDS = 1.5e-7  # [s / piece] the exact metrics-only path, half car, in a study
@@ -482,7 +483,8 @@ def study_estimate(study, *, workers=1, plots=True, what=None) -> Estimate:
     memory = BASE_MEMORY + min(workers, max(1, count_chunks(study))) * per_worker \
         + 600.0 * rows   # the main process reads every row for the final tables
     disk = STUDY_ROW_DISK * rows + PARQUET_ROW_DISK * columns * n_series * rows_one
-    seconds = START_SECONDS + (2e-3 * n * (1.0 - exact_share) + STUDY_STEP_SECONDS * work
+    seconds = START_SECONDS + (STUDY_CROSSING_SECONDS * n * (1.0 - exact_share)
+                               + STUDY_STEP_SECONDS * work
                                + exact_seconds) / max(workers, 1)
     if exact_share:
         seconds += STUDY_ROW_SECONDS * rows
@@ -535,14 +537,42 @@ def speed_weights(study) -> list:
              np.full(k, per_obstacle * c.share / k)) for c in study.fleet.classes]
 
 
+def _search_points(min_kmh, max_kmh, scan_step_kmh, tolerance_kmh):
+    """``(scan points, bisection steps)`` of :func:`bumpsim.studies.critical.scan_bisect` at
+    most, over ``[min_kmh, max_kmh]`` [km/h]."""
+    span = max(max_kmh - min_kmh, 0.0)
+    n_scan = _finite(math.ceil(span / scan_step_kmh) + 1) if scan_step_kmh > 0 else math.inf
+    n_bisect = max(0.0, math.ceil(math.log2(max(scan_step_kmh / tolerance_kmh, 1.0))))
+    return n_scan, n_bisect
+
+
+def fleet_limit_estimate(study, *, min_limit_kmh, max_limit_kmh, scan_step_kmh, tolerance_kmh,
+                         workers=1) -> Estimate:
+    """Upper bound of the work of ``critical-speed --fleet``
+    (:func:`bumpsim.studies.critical_fleet.fleet_speed_limit`): the fleet study ``study``,
+    its speeds already moved to the lowest limit searched (the slowest, so the longest
+    crossings), run at every scan point and bisection step."""
+    n_scan, n_bisect = _search_points(min_limit_kmh, max_limit_kmh, scan_step_kmh,
+                                      tolerance_kmh)
+    n_limits = n_scan + n_bisect
+    one = study_estimate(study, workers=workers, plots=False)
+    why = list(one.why)
+    if n_scan > 1e4:
+        why.append(f"{_count(n_scan)} scan limits: --min-speed to --max-speed by --scan-step")
+    return Estimate("critical-speed --fleet", _finite(one.steps * n_limits),
+                    _finite(one.crossings * n_limits), 0, one.memory, 0.0,
+                    _finite(START_SECONDS + (one.seconds - START_SECONDS) * n_limits),
+                    steps_per_crossing=one.steps_per_crossing, chunks=one.chunks, why=why,
+                    step_word=one.step_word)
+
+
 def critical_speed_estimate(*, length, wheelbase, min_speed_kmh, max_speed_kmh, scan_step_kmh,
                             tolerance_kmh, realisations, dt, dx, segment_length=0.40,
                             covered_length=6.0) -> Estimate:
     """Upper bound of the work of :func:`bumpsim.studies.critical_speed`: every scan speed
     and every bisection step on every realisation."""
-    span = max(max_speed_kmh - min_speed_kmh, 0.0)
-    n_scan = _finite(math.ceil(span / scan_step_kmh) + 1) if scan_step_kmh > 0 else math.inf
-    n_bisect = max(0.0, math.ceil(math.log2(max(scan_step_kmh / tolerance_kmh, 1.0))))
+    n_scan, n_bisect = _search_points(min_speed_kmh, max_speed_kmh, scan_step_kmh,
+                                      tolerance_kmh)
     n = _finite((n_scan + n_bisect) * realisations)
     travel = max(length - wheelbase, 0.0)
     steps_one = crossing_steps(travel, min_speed_kmh / 3.6, dt)
@@ -554,7 +584,7 @@ def critical_speed_estimate(*, length, wheelbase, min_speed_kmh, max_speed_kmh, 
     samples = length / dx
     memory = BASE_MEMORY + STEP_MEMORY * steps_one + SEGMENT_MEMORY * segments \
         + SAMPLE_MEMORY * samples * min(realisations, 1000)   # the roads are kept
-    seconds = START_SECONDS + STUDY_STEP_SECONDS * steps + 2e-3 * n
+    seconds = START_SECONDS + STUDY_STEP_SECONDS * steps + STUDY_CROSSING_SECONDS * n
     why = []
     if steps_one > 1e6:
         why.append(f"{_count(steps_one)} steps per crossing: --length {length:g} m at "

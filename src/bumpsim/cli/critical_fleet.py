@@ -46,17 +46,29 @@ def add_fleet_options(p):
 
 
 def run_fleet(args) -> int:
+    from .. import guard
     from ..studies import load_study
     from ..studies.critical_fleet import fleet_speed_limit
 
     study = load_study(args.fleet)
     crit = args.criterion or "field3"
+
+    def on_start(slowest):
+        est = guard.fleet_limit_estimate(
+            slowest, min_limit_kmh=args.min_speed, max_limit_kmh=args.max_speed,
+            scan_step_kmh=args.scan_step, tolerance_kmh=args.tolerance,
+            workers=1 if args.scheduler else args.workers)
+        est.what = f"{args.fleet}: critical-speed --fleet"
+        guard.check(est, force=args.force)
+        if est.seconds > guard.SHOW_ESTIMATE_SECONDS:
+            print(f"bumpsim critical-speed: {est.describe()} (at most)", file=sys.stderr)
+
     res = fleet_speed_limit(study, target=args.target, criterion=crit,
                             posted_kmh=args.posted_limit, model=args.speed_model,
                             decision=args.decision, min_limit_kmh=args.min_speed,
                             max_limit_kmh=args.max_speed, tolerance_kmh=args.tolerance,
                             scan_step_kmh=args.scan_step, workers=args.workers,
-                            scheduler=args.scheduler)
+                            scheduler=args.scheduler, on_start=on_start)
     if args.json:
         print(json.dumps(res.to_dict(), indent=1))
         return 0

@@ -91,7 +91,7 @@ class FleetSpeedLimit:
 def fleet_speed_limit(study, *, target=0.01, criterion="field3", posted_kmh=None,
                       model="shift", decision="upper", min_limit_kmh=10.0,
                       max_limit_kmh=120.0, tolerance_kmh=1.0, scan_step_kmh=10.0, workers=1,
-                      scheduler=None) -> FleetSpeedLimit:
+                      scheduler=None, on_start=None) -> FleetSpeedLimit:
     """Highest posted speed limit at which the traffic's share meeting ``criterion`` stays at or
     under ``target`` (module docstring: speed model, Monte Carlo error, search).
 
@@ -119,6 +119,10 @@ def fleet_speed_limit(study, *, target=0.01, criterion="field3", posted_kmh=None
         Local worker processes.
     scheduler : str or distributed.Client, optional
         Dask scheduler.
+    on_start : callable, optional
+        Called once the options are checked and before any crossing is run, with the study as
+        it is run at ``min_limit_kmh`` (its speeds the slowest of the search): the command
+        line estimates and guards the search there.
 
     Returns
     -------
@@ -163,6 +167,9 @@ def fleet_speed_limit(study, *, target=0.01, criterion="field3", posted_kmh=None
                                                                 allocation="proportional")))
     chunks = [c for b in range(max_batches(study.fleet)) for c in batch_chunks(study, 0, b)]
     per_limit = sum(c.n_crossings(study) for c in chunks)
+    if on_start is not None:
+        on_start(replace(study, fleet=study.fleet.transformed(
+            **SPEED_MODELS[model](posted, lo_lim))))
     from .run import Executor, close_client, scheduler_client
     client, owned = scheduler_client(scheduler)
     executor = Executor(workers, client)
