@@ -270,3 +270,23 @@ def test_fleet_verdict_names_no_most_exposed_class_when_none_is_exposed():
     traffic.loc[2, "p_field3"] = 0.2
     assert "The most exposed class is heavy-truck (20.0 % in field 3)." in _verdict(traffic,
                                                                                    bands)[0]
+
+
+def test_fleet_report_leaves_a_speed_band_without_traffic_out_of_its_figures(folders, tmp_path):
+    # speed bands in km/h can hold no vehicle of the traffic: their shares are undefined
+    # (empty cells in bands.csv) and a figure would offer them to the hover as NaN
+    run = tmp_path / "fleet"
+    shutil.copytree(folders["fleet"], run)
+    bands = pd.read_csv(run / "bands.csv")
+    empty = bands.iloc[[-1]].copy()
+    empty.iloc[0, 2] = len(bands)                       # band [-]
+    empty["band_label"] = ">= 120 km/h"
+    for c in empty.columns[4:]:
+        empty[c] = 0.0 if ("share" in c or "contribution" in c or "per_day" in c
+                           or c.startswith("n_")) else np.nan
+    pd.concat([bands, empty]).to_csv(run / "bands.csv", index=False)
+    html = report_html(run)
+    text = _text(html)
+    assert "Left out of the figures, no vehicle of the traffic at those speeds" in text
+    assert "&gt;= 120 km/h" in text
+    assert not re.search(r"\b(nan|NaN|inf|None)\b", re.sub(r"<[^>]+>", " ", text))

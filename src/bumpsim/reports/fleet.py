@@ -288,7 +288,12 @@ def fleet_sections(page, folders):
               "the criterion (bar, 95 % interval), the band's share of all such crossings of "
               "the traffic (diamond) and its share of the traffic (triangle). A band that "
               "carries more of the risk than of the traffic is where a lower speed pays.")
-    b = bands.copy()
+    empty = bands[bands["n_crossings"] <= 0]
+    if len(empty):
+        page.note("Left out of the figures, no vehicle of the traffic at those speeds: "
+                  + "; ".join(f"{sc}: {lab}" for sc, lab in zip(empty["_sc"],
+                                                                 empty["band_label"])) + ".")
+    b = bands[bands["n_crossings"] > 0].copy()
     b["cat"] = _key(b, "band_label", runs, n_sc)
     b["mean_speed"] = b["mean_speed_kmh"].map(lambda v: f"{fmt(v)} km/h")
     b["n_label"] = b["n_crossings"].map(lambda v: f"{int(v)}")
