@@ -78,3 +78,25 @@ def test_kept_time_series_run_on_the_grid_and_count_as_steps():
     pieces = guard.study_estimate(study_from_dict(BASE)).steps
     assert first.steps == pytest.approx(0.25 * grid.steps + 0.75 * pieces, rel=1e-12)
     assert np.isfinite(first.seconds) and first.seconds > 0
+
+
+def test_an_exact_speed_search_is_estimated_in_pieces_at_every_point(capsys):
+    import json
+
+    from bumpsim.cli import main
+    study = study_from_dict({"vehicles": ["passenger-car"], "speeds_kmh": [10.0],
+                             "realisations": 5, "method": "exact",
+                             "road": {"length": 120.0, "obstacle_at": 60.0}})
+    est = guard.search_estimate(study, min_kmh=10.0, max_kmh=120.0, scan_step_kmh=10.0,
+                                tolerance_kmh=0.5)
+    n_points = 12 + 5                      # scan 10, 20, ..., 120; bisection 10 -> 0.3125
+    per = guard.exact_pieces(study.vehicles[0].system(), 120.0, study.road_dx)
+    assert est.step_word == "pieces"
+    assert est.steps == pytest.approx(n_points * 5 * per, rel=1e-12)
+    assert est.crossings == n_points * 5
+    assert main(["critical-speed", "--vehicle", "passenger-car", "--criterion", "liftoff",
+                 "--method", "exact", "--obstacle", "it-50", "--realisations", "2",
+                 "--length", "40", "--obstacle-at", "15", "--max-speed", "40",
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["n_crossings"] >= 2 and out["speed_kmh"] is not None

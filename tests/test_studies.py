@@ -447,6 +447,33 @@ def test_critical_speed_probability_on_common_roads():
         assert fraction(lo) < 0.5
 
 
+def test_critical_speed_on_the_exact_path_brackets_the_switch_of_simulate_exact():
+    # the search on the metrics-only exact path (issue 12 item 1: studies and searches); its
+    # bracket holds the lift-off switch of simulate(method="exact") on the same common roads,
+    # and the Newmark search at dt = 1e-4 s finds the same bracket
+    kw = dict(criterion="liftoff", roughness="very-good-principal", realisations=3, seed=2,
+              min_speed_kmh=10.0, max_speed_kmh=40.0, tolerance_kmh=0.5, scan_step_kmh=10.0,
+              road_length=40.0, obstacle_at=15.0)
+    ex = critical_speed("passenger-car", "it-50", method="exact", **kw)
+    lo, hi = ex.bracket_kmh
+    assert lo is not None and hi is not None and hi - lo <= 0.5
+    car = bumpsim.vehicle_preset("passenger-car")
+
+    def lifted(v):          # P >= 0.05 over 3 roads: a lift-off on any of them
+        for r in range(3):
+            road = default_road("very-good-principal", seed=road_seed(2, "very-good-principal",
+                                                                      r),
+                                length=40.0, obstacle="it-50", obstacle_at=15.0)
+            if len(bumpsim.simulate(car, road, v / 3.6, method="exact").liftoffs):
+                return True
+        return False
+
+    assert lifted(hi) and not lifted(lo)
+    nm = critical_speed("passenger-car", "it-50", method="newmark", dt=1e-4, **kw)
+    assert nm.bracket_kmh == ex.bracket_kmh
+    assert [e["k"] for e in nm.evaluations] == [e["k"] for e in ex.evaluations]
+
+
 def test_critical_speed_bad_input():
     with pytest.raises(InputError, match="criterion"):
         critical_speed("passenger-car", criterion="comfort")

@@ -20,7 +20,10 @@ Conventions shared by all commands:
 
 * **Exit status** 0 on success, 2 on bad input (a missing or malformed file, an unknown preset,
   an out-of-range value, a bad TOML key), with one line on stderr naming the problem and no
-  traceback; 130 when interrupted.
+  traceback; 130 when interrupted; 1 when the system refuses (no space left on the disk, a
+  file removed meanwhile) or on a bug in bumpsim, also in one line (`internal error: ...`, to
+  be reported; `BUMPSIM_TRACEBACK=1` shows the traceback). The files already written are
+  kept.
 * **Files are written atomically**: under a temporary name, then renamed. A results folder is
   complete when its marker file is there (`summary.json` for `simulate`, `study.json` for
   `paper`); an old marker is removed before new files are written.

@@ -546,24 +546,32 @@ def _search_points(min_kmh, max_kmh, scan_step_kmh, tolerance_kmh):
     return n_scan, n_bisect
 
 
+def search_estimate(study, *, min_kmh, max_kmh, scan_step_kmh, tolerance_kmh, workers=1,
+                    what="critical-speed") -> Estimate:
+    """Upper bound of the work of a speed search (:func:`bumpsim.studies.critical_speed`,
+    ``critical-speed --fleet``): ``study`` as it runs at the lowest speed or limit searched
+    (the slowest, so the longest crossings), run at every scan point and bisection step."""
+    n_scan, n_bisect = _search_points(min_kmh, max_kmh, scan_step_kmh, tolerance_kmh)
+    n_points = n_scan + n_bisect
+    one = study_estimate(study, workers=workers, plots=False)
+    why = list(one.why)
+    if n_scan > 1e4:
+        why.append(f"{_count(n_scan)} scan points: --min-speed to --max-speed by --scan-step")
+    return Estimate(what, _finite(one.steps * n_points), _finite(one.crossings * n_points), 0,
+                    one.memory, 0.0,
+                    _finite(START_SECONDS + (one.seconds - START_SECONDS) * n_points),
+                    steps_per_crossing=one.steps_per_crossing, chunks=one.chunks, why=why,
+                    step_word=one.step_word)
+
+
 def fleet_limit_estimate(study, *, min_limit_kmh, max_limit_kmh, scan_step_kmh, tolerance_kmh,
                          workers=1) -> Estimate:
     """Upper bound of the work of ``critical-speed --fleet``
     (:func:`bumpsim.studies.critical_fleet.fleet_speed_limit`): the fleet study ``study``,
-    its speeds already moved to the lowest limit searched (the slowest, so the longest
-    crossings), run at every scan point and bisection step."""
-    n_scan, n_bisect = _search_points(min_limit_kmh, max_limit_kmh, scan_step_kmh,
-                                      tolerance_kmh)
-    n_limits = n_scan + n_bisect
-    one = study_estimate(study, workers=workers, plots=False)
-    why = list(one.why)
-    if n_scan > 1e4:
-        why.append(f"{_count(n_scan)} scan limits: --min-speed to --max-speed by --scan-step")
-    return Estimate("critical-speed --fleet", _finite(one.steps * n_limits),
-                    _finite(one.crossings * n_limits), 0, one.memory, 0.0,
-                    _finite(START_SECONDS + (one.seconds - START_SECONDS) * n_limits),
-                    steps_per_crossing=one.steps_per_crossing, chunks=one.chunks, why=why,
-                    step_word=one.step_word)
+    its speeds already moved to the lowest limit searched, by :func:`search_estimate`."""
+    return search_estimate(study, min_kmh=min_limit_kmh, max_kmh=max_limit_kmh,
+                           scan_step_kmh=scan_step_kmh, tolerance_kmh=tolerance_kmh,
+                           workers=workers, what="critical-speed --fleet")
 
 
 def critical_speed_estimate(*, length, wheelbase, min_speed_kmh, max_speed_kmh, scan_step_kmh,

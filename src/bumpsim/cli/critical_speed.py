@@ -54,7 +54,10 @@ def register(sub):
     p.add_argument("--scan-step", type=positive_float("km/h"), default=10.0, metavar="KMH",
                    help="step of the upward scan that finds the bracket [km/h] (default 10)")
     p.add_argument("--dt", type=positive_float("s"), default=1e-3, metavar="S",
-                   help="integration step [s] (default 1e-3, as studies)")
+                   help="integration step [s] (default 1e-3, as studies; newmark only)")
+    p.add_argument("--method", default="newmark", choices=["newmark", "exact"],
+                   help="integrator of the crossings, as a study's method: newmark at --dt "
+                        "(default) or exact, the metrics-only exact path (--dt unused)")
     p.add_argument("--length", type=positive_float("m"), default=200.0, metavar="M",
                    help="road length [m] (default 200)")
     p.add_argument("--dx", type=positive_float("m"), default=0.05, metavar="M",
@@ -88,13 +91,18 @@ def run(args) -> int:
             raise InputError(f"--{name} is required (or --fleet STUDY.toml for a fleet)")
 
     def on_start(study):
-        est = guard.critical_speed_estimate(
-            length=study.road_length, wheelbase=study.vehicles[0].wheelbase,
-            min_speed_kmh=args.min_speed, max_speed_kmh=args.max_speed,
-            scan_step_kmh=args.scan_step, tolerance_kmh=args.tolerance,
-            realisations=study.n_realisations(study.roughness[0]), dt=study.dt, dx=args.dx,
-            segment_length=args.segment_length,
-            covered_length=guard._study_covered_length(study))
+        if study.method == "exact":     # pieces do not depend on the speed
+            est = guard.search_estimate(study, min_kmh=args.min_speed,
+                                        max_kmh=args.max_speed, scan_step_kmh=args.scan_step,
+                                        tolerance_kmh=args.tolerance)
+        else:
+            est = guard.critical_speed_estimate(
+                length=study.road_length, wheelbase=study.vehicles[0].wheelbase,
+                min_speed_kmh=args.min_speed, max_speed_kmh=args.max_speed,
+                scan_step_kmh=args.scan_step, tolerance_kmh=args.tolerance,
+                realisations=study.n_realisations(study.roughness[0]), dt=study.dt,
+                dx=args.dx, segment_length=args.segment_length,
+                covered_length=guard._study_covered_length(study))
         guard.check(est, force=args.force)
         if est.seconds > guard.SHOW_ESTIMATE_SECONDS:
             print(f"bumpsim critical-speed: {est.describe()} (at most)", file=sys.stderr)
@@ -108,7 +116,7 @@ def run(args) -> int:
         tolerance_kmh=args.tolerance, scan_step_kmh=args.scan_step, axle=args.axle,
         dt=args.dt, road_length=args.length, dx=args.dx, obstacle_at=args.obstacle_at,
         obstacle_options=options, segment_length=args.segment_length,
-        covered_length=args.covered_length, on_start=on_start)
+        covered_length=args.covered_length, method=args.method, on_start=on_start)
     if args.json:
         print(json.dumps(res.to_dict(), indent=1))
         return 0

@@ -89,7 +89,7 @@ def critical_speed(vehicle, obstacle="paper", *, criterion="field3", probability
                    scan_step_kmh=10.0, axle="any", dt=1e-3, road_length=200.0, dx=0.05,
                    obstacle_at=100.0, obstacle_options=None, segment_length=0.40,
                    covered_length=None, thresholds=(20.0, 60.0), contact="point",
-                   on_start=None) -> CriticalSpeed:
+                   method="newmark", on_start=None) -> CriticalSpeed:
     """Lowest speed at which ``criterion`` occurs with probability >= ``probability``.
 
     Parameters
@@ -131,6 +131,10 @@ def critical_speed(vehicle, obstacle="paper", *, criterion="field3", probability
         Risk-field limits of D [%].
     contact : str
         Tyre contact model (:data:`bumpsim.enveloping.CONTACT_MODELS`).
+    method : {"newmark", "exact"}
+        Integrator of the crossings, as a study's ``method``: Newmark at ``dt`` (default) or
+        the metrics-only exact path (``dt`` unused; exact between road samples and contact
+        switches, about 20 times faster than Newmark at its default accuracy).
     on_start : callable, optional
         Called with the validated one-speed :class:`~bumpsim.studies.Study` once every input
         is checked and before any crossing runs (the command line's resource guard).
@@ -161,7 +165,7 @@ def critical_speed(vehicle, obstacle="paper", *, criterion="field3", probability
         "road": {"length": road_length, "dx": dx},
         "deficit": {"segment_length": segment_length, "thresholds": list(thresholds),
                     **({} if covered_length is None else {"covered_length": covered_length})},
-        "contact": contact},
+        "contact": contact, "method": method},
         default_name="critical-speed")
     if on_start is not None:
         on_start(study)
@@ -195,7 +199,8 @@ def critical_speed(vehicle, obstacle="paper", *, criterion="field3", probability
         for r in range(n_real):
             profile, x_b, _ = road(r)
             rows, _ = crossing_rows(veh, profile, v_kmh / 3.6, dt=study.dt, obstacle_start=x_b,
-                                    contact=study.contact, **study.deficit)
+                                    contact=study.contact, method=study.method,
+                                    **study.deficit)
             n += 1
             k += hit(rows)
             if k >= need or k + (n_real - n) < need:   # the decision is certain
