@@ -247,8 +247,13 @@ def test_fleet_speed_limit_cli(tmp_path, capsys):
     assert main(["critical-speed", "--fleet", str(toml), "--posted-limit", "30",
                  "--target", "0.99", "--min-speed", "20", "--max-speed", "25",
                  "--scan-step", "5", "--json"]) == 0
-    out = json.loads(capsys.readouterr().out)
+    got = capsys.readouterr()
+    out = json.loads(got.out)
     assert out["limit_kmh"] == 25.0 and out["bracket_kmh"] == [25.0, None]
+    # progress: a line on stderr per limit evaluated
+    lines = [e for e in got.err.splitlines() if e.startswith("bumpsim critical-speed: limit ")]
+    assert [float(e.split()[3]) for e in lines] == [v["limit_kmh"] for v in out["evaluations"]]
+    assert all(e.endswith(": acceptable") for e in lines)
 
 
 def test_a_capped_study_is_continued_in_its_folder_with_a_larger_cap(tmp_path):

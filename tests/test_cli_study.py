@@ -91,12 +91,23 @@ def test_critical_speed_command_json_and_text(capsys):
             "--max-speed", "30", "--scan-step", "5", "--tolerance", "0.5", "--dt", "1e-3",
             "--length", "30", "--obstacle-at", "15"]
     assert run(argv + ["--json"]) == 0
-    res = json.loads(capsys.readouterr().out)
+    got = capsys.readouterr()
+    res = json.loads(got.out)
     lo, hi = res["bracket_kmh"]
     assert res["speed_kmh"] == hi and hi - lo <= 0.5
     assert res["n_crossings"] == len(res["evaluations"])
-    assert run(argv) == 0
-    text = capsys.readouterr().out
+    # progress: a line on stderr per speed evaluated, in the order of the search
+    progress = [e for e in got.err.splitlines() if e.startswith("bumpsim critical-speed: ")
+                and " km/h: criterion met on " in e]
+    assert len(progress) == len(res["evaluations"])
+    for line, e in zip(progress, res["evaluations"]):
+        assert line.startswith(f"bumpsim critical-speed: {e['speed_kmh']:g} km/h: criterion "
+                               f"met on {e['k']} of {e['n']} road(s): ")
+        assert line.endswith(": met" if e["met"] else ": not met")
+    assert run(argv + ["--no-progress"]) == 0
+    got = capsys.readouterr()
+    assert " km/h: criterion met on " not in got.err
+    text = got.out
     assert f"critical speed {hi:.2f} km/h" in text and f"{res['n_crossings']} crossings" in text
 
 

@@ -63,12 +63,20 @@ def run_fleet(args) -> int:
         if est.seconds > guard.SHOW_ESTIMATE_SECONDS:
             print(f"bumpsim critical-speed: {est.describe()} (at most)", file=sys.stderr)
 
+    def on_evaluation(e):
+        if not args.no_progress:
+            print(f"bumpsim critical-speed: limit {e['limit_kmh']:g} km/h: {100 * e['p']:.2f} % "
+                  f"[{100 * e['p_low']:.2f}, {100 * e['p_high']:.2f}] of the crossings: "
+                  f"{'acceptable' if e['ok'] else 'not acceptable'}", file=sys.stderr,
+                  flush=True)
+
     res = fleet_speed_limit(study, target=args.target, criterion=crit,
                             posted_kmh=args.posted_limit, model=args.speed_model,
                             decision=args.decision, min_limit_kmh=args.min_speed,
                             max_limit_kmh=args.max_speed, tolerance_kmh=args.tolerance,
                             scan_step_kmh=args.scan_step, workers=args.workers,
-                            scheduler=args.scheduler, on_start=on_start)
+                            scheduler=args.scheduler, on_start=on_start,
+                            on_evaluation=on_evaluation)
     if args.json:
         print(json.dumps(res.to_dict(), indent=1))
         return 0

@@ -71,6 +71,8 @@ def register(sub):
     p.add_argument("--force", action="store_true",
                    help="run even when the resource guard's estimate exceeds its limits")
     p.add_argument("--json", action="store_true", help="print the result as JSON on stdout")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no line on stderr per speed (or limit) evaluated")
     from .critical_fleet import add_fleet_options
     add_fleet_options(p)
     p.set_defaults(func=run)
@@ -107,6 +109,12 @@ def run(args) -> int:
         if est.seconds > guard.SHOW_ESTIMATE_SECONDS:
             print(f"bumpsim critical-speed: {est.describe()} (at most)", file=sys.stderr)
 
+    def on_evaluation(e):
+        if not args.no_progress:
+            print(f"bumpsim critical-speed: {e['speed_kmh']:g} km/h: criterion met on "
+                  f"{e['k']} of {e['n']} road(s): {'met' if e['met'] else 'not met'}",
+                  file=sys.stderr, flush=True)
+
     options = {k: v for k, v in (("height", args.height), ("length", args.obstacle_length))
                if v is not None}
     res = critical_speed(
@@ -116,7 +124,8 @@ def run(args) -> int:
         tolerance_kmh=args.tolerance, scan_step_kmh=args.scan_step, axle=args.axle,
         dt=args.dt, road_length=args.length, dx=args.dx, obstacle_at=args.obstacle_at,
         obstacle_options=options, segment_length=args.segment_length,
-        covered_length=args.covered_length, method=args.method, on_start=on_start)
+        covered_length=args.covered_length, method=args.method, on_start=on_start,
+        on_evaluation=on_evaluation)
     if args.json:
         print(json.dumps(res.to_dict(), indent=1))
         return 0

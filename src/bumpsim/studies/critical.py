@@ -89,7 +89,7 @@ def critical_speed(vehicle, obstacle="paper", *, criterion="field3", probability
                    scan_step_kmh=10.0, axle="any", dt=1e-3, road_length=200.0, dx=0.05,
                    obstacle_at=100.0, obstacle_options=None, segment_length=0.40,
                    covered_length=None, thresholds=(20.0, 60.0), contact="point",
-                   method="newmark", on_start=None) -> CriticalSpeed:
+                   method="newmark", on_start=None, on_evaluation=None) -> CriticalSpeed:
     """Lowest speed at which ``criterion`` occurs with probability >= ``probability``.
 
     Parameters
@@ -138,6 +138,9 @@ def critical_speed(vehicle, obstacle="paper", *, criterion="field3", probability
     on_start : callable, optional
         Called with the validated one-speed :class:`~bumpsim.studies.Study` once every input
         is checked and before any crossing runs (the command line's resource guard).
+    on_evaluation : callable, optional
+        Called with each evaluation's dict (``speed_kmh``, ``k``, ``n``, ``met``) as soon as
+        it is known (the command line's progress lines).
 
     Returns
     -------
@@ -208,6 +211,8 @@ def critical_speed(vehicle, obstacle="paper", *, criterion="field3", probability
         used["n"] += n
         ok = k >= need
         evaluations.append({"speed_kmh": v_kmh, "k": k, "n": n, "met": ok})
+        if on_evaluation is not None:
+            on_evaluation(evaluations[-1])
         cache[v_kmh] = ok
         return ok
 

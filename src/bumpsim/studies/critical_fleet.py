@@ -91,7 +91,7 @@ class FleetSpeedLimit:
 def fleet_speed_limit(study, *, target=0.01, criterion="field3", posted_kmh=None,
                       model="shift", decision="upper", min_limit_kmh=10.0,
                       max_limit_kmh=120.0, tolerance_kmh=1.0, scan_step_kmh=10.0, workers=1,
-                      scheduler=None, on_start=None) -> FleetSpeedLimit:
+                      scheduler=None, on_start=None, on_evaluation=None) -> FleetSpeedLimit:
     """Highest posted speed limit at which the traffic's share meeting ``criterion`` stays at or
     under ``target`` (module docstring: speed model, Monte Carlo error, search).
 
@@ -123,6 +123,9 @@ def fleet_speed_limit(study, *, target=0.01, criterion="field3", posted_kmh=None
         Called once the options are checked and before any crossing is run, with the study as
         it is run at ``min_limit_kmh`` (its speeds the slowest of the search): the command
         line estimates and guards the search there.
+    on_evaluation : callable, optional
+        Called with each evaluation's dict (:attr:`FleetSpeedLimit.evaluations`) as soon as it
+        is known (the command line's progress lines).
 
     Returns
     -------
@@ -195,6 +198,8 @@ def fleet_speed_limit(study, *, target=0.01, criterion="field3", posted_kmh=None
         evaluations.append({"limit_kmh": limit, "p": p, "p_low": lo, "p_high": hi, "ok": ok,
                             "v85_kmh": {c.name: float(c.speed.ppf(0.85))
                                         for c in fleet.classes}})
+        if on_evaluation is not None:
+            on_evaluation(evaluations[-1])
         cache[limit] = ok
         return ok
 
