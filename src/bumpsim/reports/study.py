@@ -78,7 +78,10 @@ def _inputs(meta, folder):
              ("contact model", str(st.get("contact", "point"))),
              ("comfort computed", "yes" if st.get("comfort") else "no"),
              ("D(%)", f"segments of {num(d.get('segment_length'))} m over "
-                      f"{num(d.get('covered_length'))} m; fields at "
+                      + (f"{num(d['covered_length'])} m" if d.get("covered_length") is not None
+                         else "the window rule's length (6 m, or the obstacle's length + "
+                              "4.8 m beyond 1.20 m)")
+                      + "; fields at "
                       + " % and ".join(num(t) for t in d.get("thresholds", [])) + " %"),
              ("crossings", str(meta.get("n_crossings", "?"))),
              ("folder", str(folder))]
