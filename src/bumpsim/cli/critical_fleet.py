@@ -45,6 +45,15 @@ def add_fleet_options(p):
                    help="run on this Dask scheduler")
 
 
+def check_search(est, force):
+    """Refuse a speed search beyond the resource guard's limits (unless ``force``); say its
+    estimate on stderr when it may take more than a few seconds."""
+    from .. import guard
+    guard.check(est, force=force)
+    if est.seconds > guard.SHOW_ESTIMATE_SECONDS:
+        print(f"bumpsim critical-speed: {est.describe()} (at most)", file=sys.stderr)
+
+
 def run_fleet(args) -> int:
     from .. import guard
     from ..studies import load_study
@@ -59,9 +68,7 @@ def run_fleet(args) -> int:
             scan_step_kmh=args.scan_step, tolerance_kmh=args.tolerance,
             workers=1 if args.scheduler else args.workers)
         est.what = f"{args.fleet}: critical-speed --fleet"
-        guard.check(est, force=args.force)
-        if est.seconds > guard.SHOW_ESTIMATE_SECONDS:
-            print(f"bumpsim critical-speed: {est.describe()} (at most)", file=sys.stderr)
+        check_search(est, args.force)
 
     def on_evaluation(e):
         if not args.no_progress:

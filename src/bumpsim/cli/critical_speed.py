@@ -84,6 +84,7 @@ def run(args) -> int:
 
     from .. import guard
     from ..studies import critical_speed
+    from .critical_fleet import check_search
 
     if args.fleet is not None:
         from .critical_fleet import run_fleet
@@ -105,9 +106,7 @@ def run(args) -> int:
                 realisations=study.n_realisations(study.roughness[0]), dt=study.dt,
                 dx=args.dx, segment_length=args.segment_length,
                 covered_length=guard._study_covered_length(study))
-        guard.check(est, force=args.force)
-        if est.seconds > guard.SHOW_ESTIMATE_SECONDS:
-            print(f"bumpsim critical-speed: {est.describe()} (at most)", file=sys.stderr)
+        check_search(est, args.force)
 
     def on_evaluation(e):
         if not args.no_progress:
