@@ -17,9 +17,9 @@ import pandas as pd
 
 from ..errors import InputError
 from ._figures import hover, new_figure, run_colours
-from ._page import esc, fmt, kv_table, table_html
+from ._page import esc, fmt, kv_table, num, table_html
 from ._stats import box_figure
-from .crossing import read_table
+from .crossing import _rel, read_table
 
 __all__ = ["is_fleet", "fleet_sections", "read_fleet", "FIELD3_TARGET"]
 
@@ -68,23 +68,18 @@ def speed_law_words(law: dict) -> str:
     kind = law.get("distribution", "?")
     if kind == "histogram":
         v = law.get("speed_kmh", [])
-        words = (f"measured histogram, {len(v)} classes of {_g(v[0])} to {_g(v[-1])} km/h"
+        words = (f"measured histogram, {len(v)} classes of {num(v[0])} to {num(v[-1])} km/h"
                  if v else "measured histogram")
     elif kind == "p85":
-        words = (f"normal, 85th percentile {_g(law.get('v85_kmh'))} km/h, standard deviation "
-                 f"{_g(law.get('std_kmh'))} km/h")
+        words = (f"normal, 85th percentile {num(law.get('v85_kmh'))} km/h, standard deviation "
+                 f"{num(law.get('std_kmh'))} km/h")
     else:
-        words = (f"{kind}, mean {_g(law.get('mean_kmh'))} km/h, standard deviation "
-                 f"{_g(law.get('std_kmh'))} km/h")
-    words += f", within {_g(law.get('min_kmh'))}-{_g(law.get('max_kmh'))} km/h"
+        words = (f"{kind}, mean {num(law.get('mean_kmh'))} km/h, standard deviation "
+                 f"{num(law.get('std_kmh'))} km/h")
+    words += f", within {num(law.get('min_kmh'))}-{num(law.get('max_kmh'))} km/h"
     if law.get("scale", 1.0) != 1.0 or law.get("shift_kmh", 0.0) != 0.0:
-        words += f", then x {_g(law.get('scale'))} + {_g(law.get('shift_kmh'))} km/h"
+        words += f", then x {num(law.get('scale'))} + {num(law.get('shift_kmh'))} km/h"
     return words
-
-
-def _g(value) -> str:
-    """An input value as given (``7.5``, ``1e-3``); ``?`` if absent."""
-    return "?" if value is None else f"{value:g}"
 
 
 def count(value) -> str:
@@ -109,13 +104,13 @@ def _inputs(meta, folder):
     if fl.get("vehicles_per_day") is not None:
         pairs.append(("traffic volume", f"{count(fl['vehicles_per_day'])} vehicles per day"))
     if fl.get("speed_limit_kmh") is not None:
-        pairs.append(("posted limit", f"{_g(fl['speed_limit_kmh'])} km/h"))
+        pairs.append(("posted limit", f"{num(fl['speed_limit_kmh'])} km/h"))
     if "quantiles" in bands:
         pairs.append(("speed bands", "quantiles " + ", ".join(
             f"{100 * q:g} %" for q in bands["quantiles"]) + " of each class's law"))
     elif "edges_kmh" in bands:
         pairs.append(("speed bands", "limits " + ", ".join(
-            _g(e) for e in bands["edges_kmh"]) + " km/h"))
+            num(e) for e in bands["edges_kmh"]) + " km/h"))
     pairs.append(("roughness", ", ".join(map(str, st.get("roughness", [])))))
     pairs.append(("obstacles", ", ".join(
         str(o.get("label", o.get("name", "?"))) if isinstance(o, dict) else str(o)
@@ -130,13 +125,13 @@ def _inputs(meta, folder):
     batch = (f"batches of {size} crossings" if size == asked else
              f"batches of {size} crossings ({asked} asked, each stratum's share rounded)")
     pairs.append(("sampling", f"{design}; {batch}, at most {mc.get('crossings', '?')} per "
-                  f"scenario" + (f", until every 95 % half-width <= {_g(target)}"
+                  f"scenario" + (f", until every 95 % half-width <= {num(target)}"
                                  if target else "")))
     pairs.append(("crossings run", f"{meta['_summary'].get('n_crossings', '?')}"))
     method = st.get("method", "newmark")
     pairs.append(("integrator", "exact (metrics-only path: exact between road samples and "
                   "contact switches)" if method == "exact"
-                  else f"{method}, dt = {_g(st.get('dt'))} s"))
+                  else f"{method}, dt = {num(st.get('dt'))} s"))
     return pairs
 
 
@@ -378,11 +373,6 @@ def _per_crossing(rows, bands):
     per["case"] = per["roughness"] + ", " + per["obstacle"]
     if per["run"].nunique() > 1:
         per["case"] = per["run"] + ": " + per["case"]
-    per["speed"] = per["speed_kmh"].map(lambda v: fmt(v))
+    per["speed"] = per["speed_kmh"].map(fmt)
     per["seed"] = per["seed"].astype(str)
     return per.dropna(subset=["max_D_percent"])
-
-
-def _rel(path, page):
-    from .crossing import _rel as rel
-    return rel(path, page)

@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import InputError
-from .crossing import read_table
+from .crossing import _rel, read_table
 from ._page import esc, fmt, kv_table, num, table_html
 from ._stats import box_figure, constant_groups, describe_constant, probability_figure
 
@@ -251,8 +251,3 @@ def _per_crossing(rows):
         agg["vdv_cg_m_s1_75"] = "first"
     agg = {k: v for k, v in agg.items() if k in rows}
     return rows.groupby(keys, sort=False, dropna=False).agg(agg).reset_index()
-
-
-def _rel(path, page):
-    from .crossing import _rel as rel
-    return rel(path, page)
