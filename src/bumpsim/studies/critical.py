@@ -134,7 +134,8 @@ def critical_speed(vehicle, obstacle="paper", *, criterion="field3", probability
     method : {"newmark", "exact"}
         Integrator of the crossings, as a study's ``method``: Newmark at ``dt`` (default) or
         the metrics-only exact path (``dt`` unused; exact between road samples and contact
-        switches, about 20 times faster than Newmark at its default accuracy).
+        switches; the search of docs/studies.md takes 1.5 s against 9.1 s for Newmark at
+        dt = 1e-4 s, with the same bracket).
     on_start : callable, optional
         Called with the validated one-speed :class:`~bumpsim.studies.Study` once every input
         is checked and before any crossing runs (the command line's resource guard).
