@@ -131,8 +131,8 @@ def test_the_fleet_limit_search_is_estimated_at_its_slowest_limit_and_every_poin
         u = np.array([0.3, 0.5, 0.85])
         np.testing.assert_allclose(c.speed.ppf(u), np.maximum(c0.speed.ppf(u) - 18.0,
                                                               c0.speed.min_kmh), rtol=1e-12)
-    est = guard.fleet_limit_estimate(slowest, min_limit_kmh=12.0, max_limit_kmh=50.0,
-                                     scan_step_kmh=10.0, tolerance_kmh=1.0)
+    est = guard.search_estimate(slowest, min_kmh=12.0, max_kmh=50.0, scan_step_kmh=10.0,
+                                tolerance_kmh=1.0)
     one = guard.study_estimate(slowest, plots=False)
     n_limits = 5 + 4                      # scan 12, 22, 32, 42, 50; bisection 10 -> 1.25 km/h
     assert est.steps == pytest.approx(n_limits * one.steps, rel=1e-12)

@@ -564,16 +564,6 @@ def search_estimate(study, *, min_kmh, max_kmh, scan_step_kmh, tolerance_kmh, wo
                     step_word=one.step_word)
 
 
-def fleet_limit_estimate(study, *, min_limit_kmh, max_limit_kmh, scan_step_kmh, tolerance_kmh,
-                         workers=1) -> Estimate:
-    """Upper bound of the work of ``critical-speed --fleet``
-    (:func:`bumpsim.studies.critical_fleet.fleet_speed_limit`): the fleet study ``study``,
-    its speeds already moved to the lowest limit searched, by :func:`search_estimate`."""
-    return search_estimate(study, min_kmh=min_limit_kmh, max_kmh=max_limit_kmh,
-                           scan_step_kmh=scan_step_kmh, tolerance_kmh=tolerance_kmh,
-                           workers=workers, what="critical-speed --fleet")
-
-
 def critical_speed_estimate(*, length, wheelbase, min_speed_kmh, max_speed_kmh, scan_step_kmh,
                             tolerance_kmh, realisations, dt, dx, segment_length=0.40,
                             covered_length=6.0) -> Estimate:

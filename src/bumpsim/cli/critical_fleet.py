@@ -63,8 +63,8 @@ def run_fleet(args) -> int:
     crit = args.criterion or "field3"
 
     def on_start(slowest):
-        est = guard.fleet_limit_estimate(
-            slowest, min_limit_kmh=args.min_speed, max_limit_kmh=args.max_speed,
+        est = guard.search_estimate(
+            slowest, min_kmh=args.min_speed, max_kmh=args.max_speed,
             scan_step_kmh=args.scan_step, tolerance_kmh=args.tolerance,
             workers=1 if args.scheduler else args.workers)
         est.what = f"{args.fleet}: critical-speed --fleet"
